@@ -1,0 +1,50 @@
+# gridweave: `make demo` runs the main job, `make test` runs every test.
+# Both set up everything on a fresh Debian machine with Rust and Python 3.11.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+export VIRTUAL_ENV := $(abspath $(VENV))
+export PATH := $(abspath $(VENV))/bin:$(PATH)
+DEMO_OUT ?= out/report
+
+.PHONY: setup system-deps build demo test lint fmt bench clean
+
+$(VENV)/.installed: requirements-dev.txt
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements-dev.txt
+	touch $@
+
+setup: $(VENV)/.installed
+
+# Debian packages the tests use (Vulkan software driver, GLSL validator, headless browser).
+system-deps:
+	bash scripts/system-deps.sh
+
+build: setup
+	$(VENV)/bin/maturin develop --release --quiet
+
+demo: build
+	$(VENV)/bin/gridweave demo --out $(DEMO_OUT)
+	@echo "demo outputs are in $(DEMO_OUT)/"
+
+lint: setup
+	cargo fmt --all -- --check
+	cargo clippy --workspace --all-targets -- -D warnings
+	$(VENV)/bin/ruff check python tests
+
+test: system-deps build
+	cargo test --workspace --release
+	cargo clippy --workspace --all-targets -- -D warnings
+	$(VENV)/bin/ruff check python tests
+	$(VENV)/bin/pytest -q
+
+bench: build
+	$(VENV)/bin/gridweave bench all
+
+fmt:
+	cargo fmt --all
+	$(VENV)/bin/ruff check --fix python tests
+
+clean:
+	rm -rf target $(VENV) out

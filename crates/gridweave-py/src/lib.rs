@@ -1,0 +1,51 @@
+//! Python bindings: `gridweave._native`. Thin: NumPy arrays in and out, the GIL released
+//! around heavy work; the public API is the Python package `gridweave`.
+use numpy::{Element, IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+mod layout;
+mod patterns;
+
+/// Converts a core error to a Python `ValueError` carrying its message.
+pub(crate) fn to_py(e: gridweave::Error) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A count from Python (which may be negative) as usize, with a clear message.
+pub(crate) fn count(name: &str, v: i64, min: i64) -> PyResult<usize> {
+    if v < min {
+        return Err(PyValueError::new_err(format!("{name} must be at least {min}, got {v}")));
+    }
+    Ok(v as usize)
+}
+
+/// Row-major copy of an (n, d) float64 array.
+pub(crate) fn rows(a: &PyReadonlyArray2<'_, f64>) -> (Vec<f64>, usize) {
+    let v = a.as_array();
+    (v.iter().copied().collect(), v.shape()[1])
+}
+
+/// An (n, d) array from row-major values.
+pub(crate) fn array2<'py, T: Element>(py: Python<'py>, v: Vec<T>, d: usize) -> PyResult<Bound<'py, PyArray2<T>>> {
+    let n = if d == 0 { 0 } else { v.len() / d };
+    v.into_pyarray(py).reshape([n, d])
+}
+
+#[pyfunction]
+fn version() -> &'static str {
+    env!("CARGO_PKG_VERSION")
+}
+
+/// The 1-D float array helper used by the measure bindings.
+pub(crate) fn array1<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
+    v.into_pyarray(py)
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(version, m)?)?;
+    patterns::register(m)?;
+    layout::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,285 @@
+//! The interleaver: grid images back into the full-resolution image with the pixel filter,
+//! and the drivers that stream a layout's grids through a renderer.
+use crate::error::{invalid, Error, Result};
+use crate::layout::{Grid, GridRenderer, Layout, SampleRenderer, MAX_PIXELS};
+use rayon::prelude::*;
+use std::str::FromStr;
+
+/// The pixel filter (reconstruction weights of a sample at offset (dx, dy) from a pixel
+/// centre).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Filter {
+    /// Average of the samples inside the pixel (the paper's default).
+    Box,
+    /// Tent of the given radius in pixels (reaches into neighbours when radius > 0.5).
+    Tent {
+        /// Radius in pixels.
+        radius: f64,
+    },
+    /// Truncated Gaussian of standard deviation `sigma`, cut at `radius` pixels.
+    Gaussian {
+        /// Standard deviation in pixels.
+        sigma: f64,
+        /// Support radius in pixels.
+        radius: f64,
+    },
+}
+
+impl Filter {
+    /// Support radius in pixels (0.5 for the box).
+    pub fn radius(&self) -> f64 {
+        match *self {
+            Filter::Box => 0.5,
+            Filter::Tent { radius } | Filter::Gaussian { radius, .. } => radius,
+        }
+    }
+    /// Separable weight of an offset from the pixel centre.
+    #[inline]
+    fn weight(&self, dx: f32, dy: f32) -> f32 {
+        match *self {
+            Filter::Box => 1.0,
+            Filter::Tent { radius } => {
+                let r = radius as f32;
+                (1.0 - dx.abs() / r).max(0.0) * (1.0 - dy.abs() / r).max(0.0)
+            }
+            Filter::Gaussian { sigma, radius } => {
+                let s = sigma as f32;
+                let r = radius as f32;
+                let g = |t: f32| if t.abs() >= r { 0.0 } else { (-0.5 * t * t / (s * s)).exp() };
+                g(dx) * g(dy)
+            }
+        }
+    }
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<()> {
+        let ok = match *self {
+            Filter::Box => true,
+            Filter::Tent { radius } => radius.is_finite() && radius >= 0.5,
+            Filter::Gaussian { sigma, radius } => {
+                sigma.is_finite() && sigma > 0.0 && radius.is_finite() && radius >= 0.5
+            }
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(invalid(format!("invalid filter {self:?}: radius must be ≥ 0.5 and sigma > 0")))
+        }
+    }
+}
+
+impl FromStr for Filter {
+    type Err = Error;
+    /// `box`, `tent`, `tent:R`, `gaussian`, `gaussian:SIGMA` or `gaussian:SIGMA:R`.
+    fn from_str(s: &str) -> Result<Self> {
+        let parts: Vec<&str> = s.trim().split(':').collect();
+        let num = |i: usize, default: f64| -> Result<f64> {
+            parts.get(i).map_or(Ok(default), |v| {
+                v.parse::<f64>().map_err(|_| invalid(format!("filter parameter '{v}' is not a number")))
+            })
+        };
+        let f = match parts[0].to_ascii_lowercase().as_str() {
+            "box" if parts.len() == 1 => Filter::Box,
+            "tent" | "triangle" => Filter::Tent { radius: num(1, 1.0)? },
+            "gaussian" | "gauss" => {
+                let sigma = num(1, 0.5)?;
+                Filter::Gaussian { sigma, radius: num(2, 3.0 * sigma)?.max(0.5) }
+            }
+            _ => {
+                return Err(invalid(format!(
+                    "unknown filter '{s}'; use box, tent[:radius] or gaussian[:sigma[:radius]]"
+                )))
+            }
+        };
+        f.validate()?;
+        Ok(f)
+    }
+}
+
+/// Accumulates weighted samples into a full-resolution RGBA image.
+///
+/// Sums are f32 and are added grid by grid in the order the grids are given, so the result
+/// is the same on every thread count (and a GPU pass that adds layers in order matches it).
+pub struct Interleaver {
+    size: [usize; 2],
+    filter: Filter,
+    sum: Vec<f32>,
+    weight: Vec<f32>,
+}
+
+impl Interleaver {
+    /// An empty accumulation image of `size` = (W, H).
+    pub fn new(size: [usize; 2], filter: Filter) -> Result<Self> {
+        filter.validate()?;
+        let [w, h] = size;
+        if w == 0 || h == 0 || w.saturating_mul(h) > MAX_PIXELS {
+            return Err(Error::TooLarge(format!(
+                "image size {w} × {h} must be between 1 × 1 and {MAX_PIXELS} pixels"
+            )));
+        }
+        Ok(Interleaver { size, filter, sum: vec![0.0; w * h * 4], weight: vec![0.0; w * h] })
+    }
+
+    /// Adds one grid's low-resolution image (`grid.size` RGBA pixels, row-major).
+    pub fn add_grid(&mut self, grid: &Grid, image: &[f32]) -> Result<()> {
+        self.add_grids(&[(grid, image)])
+    }
+
+    /// Adds several grid images in the given order; parallel over output rows.
+    pub fn add_grids(&mut self, grids: &[(&Grid, &[f32])]) -> Result<()> {
+        for (g, img) in grids {
+            if img.len() != g.len() * 4 {
+                return Err(invalid(format!(
+                    "grid {} image has {} values, expected {} × {} × 4",
+                    g.index,
+                    img.len(),
+                    g.size[0],
+                    g.size[1]
+                )));
+            }
+        }
+        let w = self.size[0];
+        let filter = self.filter;
+        let r = filter.radius();
+        self.sum
+            .par_chunks_mut(w * 4)
+            .zip(self.weight.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(j, (srow, wrow))| {
+                let cy = j as f64 + 0.5;
+                for (g, img) in grids {
+                    // Low-res rows whose samples can reach pixel row j.
+                    let (lo, hi) = if filter == Filter::Box {
+                        (j as f64, j as f64 + 1.0)
+                    } else {
+                        (cy - r, cy + r)
+                    };
+                    // one row early: rounding of offset + b·spacing must not lose a sample
+                    let b0 = (((lo - g.offset[1]) / g.spacing[1]).ceil() - 1.0).max(0.0) as usize;
+                    for b in b0..g.size[1] {
+                        let y = g.position(0, b)[1];
+                        if y >= hi {
+                            break;
+                        }
+                        if y < lo || (filter == Filter::Box && (y.floor() as usize) != j) {
+                            continue;
+                        }
+                        let row = &img[b * g.size[0] * 4..(b + 1) * g.size[0] * 4];
+                        for a in 0..g.size[0] {
+                            let x = g.position(a, b)[0];
+                            let px = &row[a * 4..a * 4 + 4];
+                            if filter == Filter::Box {
+                                let i = x.floor() as usize;
+                                for c in 0..4 {
+                                    srow[i * 4 + c] += px[c];
+                                }
+                                wrow[i] += 1.0;
+                            } else {
+                                let i0 = (x - r - 0.5).ceil().max(0.0) as usize;
+                                let i1 = ((x + r - 0.5).floor().max(-1.0) + 1.0) as usize;
+                                for i in i0..i1.min(w) {
+                                    let wt = filter.weight((x - (i as f64 + 0.5)) as f32, (y - cy) as f32);
+                                    if wt > 0.0 {
+                                        for c in 0..4 {
+                                            srow[i * 4 + c] += wt * px[c];
+                                        }
+                                        wrow[i] += wt;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            });
+        Ok(())
+    }
+
+    /// Accumulated weight of each pixel (for the box filter, its sample count).
+    pub fn weights(&self) -> &[f32] {
+        &self.weight
+    }
+
+    /// The filtered image, H × W × 4; pixels that received no sample are 0.
+    pub fn finish(self) -> Vec<f32> {
+        let mut out = self.sum;
+        for (px, &wt) in out.chunks_mut(4).zip(&self.weight) {
+            for v in px {
+                *v = if wt > 0.0 { *v / wt } else { 0.0 };
+            }
+        }
+        out
+    }
+}
+
+/// How many grids are rendered at once before they are interleaved: bounds the memory held
+/// (a render never keeps every grid image).
+pub const GRID_BATCH: usize = 64;
+
+/// Renders a tiled layout: grids are rendered in parallel batches and interleaved in grid
+/// order. Returns the H × W × 4 image.
+pub fn render_grids(layout: &Layout, renderer: &dyn GridRenderer, filter: Filter) -> Result<Vec<f32>> {
+    if layout.is_per_pixel() {
+        return Err(invalid("a per-pixel (independent) layout has no grids; use render_samples"));
+    }
+    let mut il = Interleaver::new(layout.size(), filter)?;
+    for batch in layout.grids().chunks(GRID_BATCH) {
+        let images: Vec<Vec<f32>> = batch
+            .par_iter()
+            .map(|g| {
+                let mut img = vec![0.0f32; g.len() * 4];
+                renderer.render_grid(g, &mut img).map(|_| img)
+            })
+            .collect::<Result<_>>()?;
+        let pairs: Vec<(&Grid, &[f32])> = batch.iter().zip(&images).map(|(g, i)| (g, i.as_slice())).collect();
+        il.add_grids(&pairs)?;
+    }
+    Ok(il.finish())
+}
+
+/// Renders any layout sample by sample through a [`SampleRenderer`], box-filtered: the
+/// independent method's path (and a reference path for tiled layouts).
+pub fn render_samples(layout: &Layout, renderer: &dyn SampleRenderer) -> Result<Vec<f32>> {
+    let [w, h] = layout.size();
+    let d = layout.pattern().dims();
+    if layout.is_per_pixel() {
+        let spp = layout.pattern().len();
+        let mut out = vec![0.0f32; w * h * 4];
+        out.par_chunks_mut(w * 4).enumerate().for_each(|(j, row)| {
+            let mut s = vec![0.0; d];
+            for i in 0..w {
+                let mut acc = [0.0f32; 4];
+                for k in 0..spp {
+                    layout.pixel_sample(i, j, k, &mut s);
+                    let c = renderer.render_sample(&s);
+                    for ch in 0..4 {
+                        acc[ch] += c[ch];
+                    }
+                }
+                for ch in 0..4 {
+                    row[i * 4 + ch] = acc[ch] / spp as f32;
+                }
+            }
+        });
+        return Ok(out);
+    }
+    struct Adapter<'a>(&'a dyn SampleRenderer);
+    impl GridRenderer for Adapter<'_> {
+        fn render_grid(&self, g: &Grid, out: &mut [f32]) -> Result<()> {
+            let mut s = vec![0.0; 2 + g.extra.len()];
+            s[2..].copy_from_slice(&g.extra);
+            for b in 0..g.size[1] {
+                for a in 0..g.size[0] {
+                    let p = g.position(a, b);
+                    s[0] = p[0];
+                    s[1] = p[1];
+                    let c = self.0.render_sample(&s);
+                    out[(b * g.size[0] + a) * 4..(b * g.size[0] + a) * 4 + 4].copy_from_slice(&c);
+                }
+            }
+            Ok(())
+        }
+    }
+    render_grids(layout, &Adapter(renderer), Filter::Box)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,21 @@
+"""gridweave: interleaved sampling (Keller & Heidrich 2001) for rendering.
+
+A basis pattern on a tile of Tx x Ty pixels is repeated over the image; each basis sample,
+repeated, is one regular grid rendered coherently at low resolution, and the grid images are
+interleaved back into the full-resolution image.
+
+Examples
+--------
+>>> import gridweave
+>>> pts = gridweave.patterns.generate("blue-noise", 16, seed=1)
+>>> layout = gridweave.Layout(pts, tile=2, size=(8, 8))
+>>> int(layout.counts().sum())
+256
+"""
+
+from gridweave import analysis, patterns
+from gridweave.errors import Error, FormatError, UsageError
+from gridweave.layout import Layout
+
+__all__ = ["Error", "FormatError", "Layout", "UsageError", "analysis", "patterns"]
+__version__ = "0.1.0"

@@ -1,0 +1,69 @@
+"""The ``gridweave`` command. Each subcommand lives in its own module with a
+``register(subparsers)`` function; this file only wires them and maps errors to exit codes
+(2: usage, 1: failure), one line on stderr, no traceback unless ``--debug``."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import traceback
+
+from gridweave.errors import UsageError
+
+# Subcommand modules, in the order --help lists them.
+COMMANDS: tuple[str, ...] = ("pattern", "layout", "analyze", "figure", "bench", "demo")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one clear line, exit 2
+        print(f"gridweave: error: {message} (see '{self.prog} --help')", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand.
+
+    Examples
+    --------
+    >>> p = build_parser()
+    >>> p.parse_args(["pattern", "sobol", "-n", "4", "-o", "x.txt"]).n
+    4
+    """
+    parser = _Parser(
+        prog="gridweave",
+        description="Interleaved sampling (Keller & Heidrich 2001): patterns, layouts, renderers, analysis.",
+        epilog="example: gridweave pattern fpo -n 1024 -o fpo.txt && gridweave analyze fpo.txt --json",
+    )
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in COMMANDS:
+        importlib.import_module(f"gridweave.cli.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        rc = args.func(args)
+        return int(rc or 0)
+    except UsageError as e:
+        if args.debug:
+            traceback.print_exc()
+        print(f"gridweave: error: {e}", file=sys.stderr)
+        return 2
+    except (Exception, KeyboardInterrupt) as e:  # noqa: BLE001 - the command's one error line
+        if args.debug:
+            traceback.print_exc()
+        msg = str(e) or type(e).__name__
+        print(f"gridweave: error: {msg}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

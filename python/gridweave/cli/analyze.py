@@ -1,0 +1,58 @@
+"""``gridweave analyze FILE [--json] [--spectrum OUT.png] [--radial OUT.csv]``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from gridweave import analysis, pointio
+from gridweave.files import atomic_path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "analyze",
+        help="spectral and spatial measures of a point set",
+        description="Measure a point-set file: psa's delta_X and mean delta_X, effective Nyquist "
+        "frequency, oscillations, L2-star and centered L2 discrepancy. Several sets in one file "
+        "are averaged (spectra) and reported per set.",
+        epilog="example: gridweave analyze fpo.txt --json --spectrum fpo.png --radial fpo.csv",
+    )
+    p.add_argument("file", help="point file (.txt, .npy, .json)")
+    p.add_argument("--json", action="store_true", help="print the measures as JSON")
+    p.add_argument("-r", "--resolution", type=int, default=None, help="periodogram size R (odd)")
+    p.add_argument("--spectrum", help="save the periodogram picture (PNG)")
+    p.add_argument("--radial", help="save the radial power and anisotropy (CSV)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    sets = pointio.read_points(args.file)
+    n = len(sets[0])
+    r = args.resolution or analysis.default_resolution(n)
+    per_set = [analysis.analyze(s, r) for s in sets]
+    keys = ["n", "dims", "delta_min", "delta_avg", "nu_eff", "oscillations", "l2_star", "centered_l2"]
+    summary = {k: per_set[0][k] if k in ("n", "dims") else float(np.mean([m[k] for m in per_set])) for k in keys}
+    if len(sets) > 1:
+        summary["sets"] = len(sets)
+    if args.spectrum or args.radial:
+        power = analysis.averaged_periodogram(sets, r)
+        rad = analysis.radial(power)
+        if args.radial:
+            with atomic_path(args.radial) as tmp:
+                rows = ["frequency,frequency_over_sqrt_n,power,anisotropy_db"]
+                for f, p, a in zip(rad.frequency, rad.power, rad.anisotropy_db, strict=True):
+                    rows.append(f"{f},{f / np.sqrt(n):.6g},{p:.6g},{a:.6g}")
+                tmp.write_text("\n".join(rows) + "\n")
+        if args.spectrum:
+            from gridweave.plots import save_spectrum
+
+            save_spectrum(args.spectrum, power, rad, n, title=str(args.file))
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for k, v in summary.items():
+            print(f"{k:>13}: {v:.6g}" if isinstance(v, float) else f"{k:>13}: {v}")
+    return 0

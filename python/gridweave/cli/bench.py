@@ -1,0 +1,61 @@
+"""``gridweave bench WHAT``: speed as ratios measured side by side in one run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+BENCHES: dict[str, str] = {
+    "patterns": "blue-noise and fpo generation against a SciPy Voronoi Lloyd loop",
+    "periodogram": "matrix-product periodogram against a direct per-frequency loop",
+}
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="benchmarks (ratios measured in one run)",
+                       description="Benchmarks: " + "; ".join(f"{k}: {v}" for k, v in BENCHES.items()),
+                       epilog="example: gridweave bench periodogram --json")
+    p.add_argument("what", choices=[*BENCHES, "all"])
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--quick", action="store_true", help="smaller sizes")
+    p.set_defaults(func=run)
+
+
+def timed(f: Callable[[], Any], repeat: int = 1) -> tuple[float, Any]:
+    """Best wall time of ``repeat`` calls and the last result."""
+    best, res = float("inf"), None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        res = f()
+        best = min(best, time.perf_counter() - t)
+    return best, res
+
+
+def machine() -> dict[str, Any]:
+    import os
+
+    return {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
+            "python": platform.python_version()}
+
+
+def run(args: argparse.Namespace) -> int:
+    from gridweave import bench_suite
+
+    out: dict[str, Any] = {"machine": machine()}
+    names = list(BENCHES) if args.what == "all" else [args.what]
+    for name in names:
+        out[name] = getattr(bench_suite, name)(quick=args.quick)
+    if args.json:
+        print(json.dumps(out, indent=2, default=lambda o: float(o) if isinstance(o, np.floating) else str(o)))
+    else:
+        for name in names:
+            print(f"== {name}")
+            for row in out[name]["rows"]:
+                print("  " + "  ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
+    return 0

@@ -1,0 +1,37 @@
+"""``gridweave pattern KIND -n N [-d D] [--seed S] [--sets K] -o FILE``."""
+
+from __future__ import annotations
+
+import argparse
+
+from gridweave import patterns, pointio
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "pattern",
+        help="generate a basis pattern",
+        description="Generate a basis pattern and write it as .txt (utk), .npy or .json.",
+        epilog="example: gridweave pattern blue-noise -n 1024 --seed 3 -o bn.txt",
+    )
+    p.add_argument("kind", help=f"one of: {', '.join(patterns.KINDS)}")
+    p.add_argument("-n", type=int, required=True, help="number of points")
+    p.add_argument("-d", "--dims", type=int, default=2, help="dimension (default 2)")
+    p.add_argument("-s", "--seed", type=int, default=0, help="seed (default 0)")
+    p.add_argument("--sets", type=int, default=1, help="number of point sets, seeds S, S+1, ...")
+    p.add_argument("--no-randomize", action="store_true", help="textbook low-discrepancy sets")
+    p.add_argument("-o", "--output", required=True, help="output file (.txt, .npy, .json)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from gridweave.errors import UsageError
+
+    if args.sets < 1:
+        raise UsageError(f"--sets must be at least 1, got {args.sets}")
+    sets = [
+        patterns.generate(args.kind, args.n, args.dims, args.seed + i, not args.no_randomize)
+        for i in range(args.sets)
+    ]
+    pointio.write_points(args.output, sets if args.sets > 1 else sets[0])
+    return 0

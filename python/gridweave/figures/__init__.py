@@ -1,0 +1,31 @@
+"""Figure recipes: each module has ``make(out_dir, quick, quiet) -> dict`` writing its images
+and a JSON of its numbers into ``out_dir`` and returning that dict."""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Any
+
+from gridweave.errors import UsageError
+
+# figure name -> module (gridweave.figures.<module>)
+FIGURES: dict[str, str] = {"1": "fig1"}
+
+
+def make(name: str, out_dir: str | Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:
+    """Make figure ``name`` into ``out_dir``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> res = make("1", tempfile.mkdtemp(), quick=True)
+    >>> res["interleaved"]["aliasing_potential"] < res["accumulation"]["aliasing_potential"]
+    True
+    """
+    if name not in FIGURES:
+        raise UsageError(f"unknown figure {name!r}; known figures: {', '.join(FIGURES)}")
+    mod = importlib.import_module(f"gridweave.figures.{FIGURES[name]}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return mod.make(out, quick=quick, quiet=quiet)
