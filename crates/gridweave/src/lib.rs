@@ -14,6 +14,7 @@ pub mod measure;
 pub mod pattern;
 pub mod rng;
 mod torus;
+pub mod volume;
 
 pub use error::{Error, Result};
 pub use interleave::{Filter, Interleaver};

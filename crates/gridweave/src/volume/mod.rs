@@ -1,0 +1,216 @@
+//! Volume rendering with interleaved depth offsets (the paper's §3.3, after Cabral et al. 1994).
+//!
+//! A [`Volume`] is a 3-D scalar field of f32 values (normalised to [0, 1] by the caller) with a
+//! voxel spacing. It is rendered by emission–absorption compositing along the rays of a
+//! [`Camera`], either by texture-based slicing ([`Slicer`]: P view-aligned planes, back to
+//! front, optionally in 8-bit framebuffer precision) or by an equidistant ray marcher
+//! ([`RayMarcher`]). Both are [`GridRenderer`](crate::GridRenderer)s: interleaved slicing is a
+//! [`Layout`](crate::Layout) whose m × m grids are the pixel classes of the tile, each with its own
+//! depth offset (the grid's `depth` extra dimension) from a 1-D basis pattern
+//! ([`depth_offsets`]); every class is one low-resolution slice stack with shifted planes, and
+//! the [`Interleaver`](crate::Interleaver) puts them back together in one pass whose cost does
+//! not depend on P.
+//!
+//! World coordinates are physical (voxel index times spacing), centred on the volume: voxel
+//! centre (i, j, k) lies at ((i − (nx − 1)/2)·sx, …). The volume occupies the box spanned by the
+//! voxel centres.
+use crate::error::{invalid, Error, Result};
+
+mod camera;
+mod render;
+mod synth;
+mod tf;
+
+pub use camera::{Camera, Projection, Ray};
+pub use render::{
+    depth_offsets, render, volume_layout, Compositing, DepthOffsets, RayMarcher, RenderMethod,
+    RenderOptions, Slicer,
+};
+pub use synth::{marschner_lobb, phantom};
+pub use tf::{TransferFunction, LUT_SIZE};
+
+/// Largest number of voxels a volume may have (2^31).
+pub const MAX_VOXELS: usize = 1 << 31;
+
+/// A 3-D scalar field with its voxel spacing, owning its f32 values (x fastest, then y, then z).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Volume {
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    data: Vec<f32>,
+}
+
+/// A borrowed volume: what the renderers read (so a caller's array need not be copied).
+#[derive(Clone, Copy, Debug)]
+pub struct VolumeView<'a> {
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    data: &'a [f32],
+}
+
+fn check(dims: [usize; 3], spacing: [f64; 3], data: &[f32]) -> Result<()> {
+    if dims.iter().any(|&n| n < 2) {
+        return Err(invalid(format!(
+            "a volume needs at least 2 voxels along every axis, got {} × {} × {}",
+            dims[0], dims[1], dims[2]
+        )));
+    }
+    let n = dims[0]
+        .checked_mul(dims[1])
+        .and_then(|v| v.checked_mul(dims[2]));
+    match n {
+        Some(n) if n <= MAX_VOXELS => {
+            if data.len() != n {
+                return Err(invalid(format!(
+                    "a {} × {} × {} volume needs {n} values, got {}",
+                    dims[0],
+                    dims[1],
+                    dims[2],
+                    data.len()
+                )));
+            }
+        }
+        _ => {
+            return Err(Error::TooLarge(format!(
+                "{} × {} × {} voxels is more than the limit of {MAX_VOXELS}",
+                dims[0], dims[1], dims[2]
+            )))
+        }
+    }
+    if let Some(s) = spacing.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+        return Err(invalid(format!(
+            "voxel spacings must be positive numbers, got {s}"
+        )));
+    }
+    if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+        let (x, y, z) = (
+            i % dims[0],
+            (i / dims[0]) % dims[1],
+            i / (dims[0] * dims[1]),
+        );
+        return Err(invalid(format!(
+            "voxel ({x}, {y}, {z}) is {}; volumes must be finite (replace NaN before rendering)",
+            data[i]
+        )));
+    }
+    Ok(())
+}
+
+impl Volume {
+    /// A volume of `dims` = (nx, ny, nz) voxels, x fastest; every value finite, every
+    /// spacing positive, at least 2 voxels per axis.
+    pub fn new(dims: [usize; 3], spacing: [f64; 3], data: Vec<f32>) -> Result<Self> {
+        check(dims, spacing, &data)?;
+        Ok(Volume {
+            dims,
+            spacing,
+            data,
+        })
+    }
+    /// The borrowed view the renderers take.
+    pub fn view(&self) -> VolumeView<'_> {
+        VolumeView {
+            dims: self.dims,
+            spacing: self.spacing,
+            data: &self.data,
+        }
+    }
+    /// Voxel counts (nx, ny, nz).
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+    /// Voxel spacing (sx, sy, sz).
+    pub fn spacing(&self) -> [f64; 3] {
+        self.spacing
+    }
+    /// The values, x fastest.
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+}
+
+impl<'a> VolumeView<'a> {
+    /// Borrows `data` as a volume (same checks as [`Volume::new`]).
+    pub fn new(dims: [usize; 3], spacing: [f64; 3], data: &'a [f32]) -> Result<Self> {
+        check(dims, spacing, data)?;
+        Ok(VolumeView {
+            dims,
+            spacing,
+            data,
+        })
+    }
+    /// Voxel counts (nx, ny, nz).
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+    /// Voxel spacing.
+    pub fn spacing(&self) -> [f64; 3] {
+        self.spacing
+    }
+    /// Half the box's side along each axis, in world units.
+    pub fn half_extent(&self) -> [f64; 3] {
+        [0, 1, 2].map(|a| 0.5 * (self.dims[a] - 1) as f64 * self.spacing[a])
+    }
+    /// Radius of the box's bounding sphere.
+    pub fn radius(&self) -> f64 {
+        self.half_extent().iter().map(|h| h * h).sum::<f64>().sqrt()
+    }
+    /// Smallest voxel spacing: the reference sample distance of transfer-function opacities.
+    pub fn min_spacing(&self) -> f64 {
+        self.spacing.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+    /// Continuous voxel index of a world point.
+    #[inline]
+    pub fn to_index(&self, p: [f64; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|a| p[a] / self.spacing[a] + 0.5 * (self.dims[a] - 1) as f64)
+    }
+    /// Value at voxel (i, j, k).
+    #[inline]
+    pub fn voxel(&self, i: usize, j: usize, k: usize) -> f32 {
+        self.data[(k * self.dims[1] + j) * self.dims[0] + i]
+    }
+    /// Trilinear interpolation at continuous voxel index `u`; `None` outside the box of the
+    /// voxel centres ([0, n − 1] on every axis).
+    #[inline]
+    pub fn sample_index(&self, u: [f32; 3]) -> Option<f32> {
+        for a in 0..3 {
+            if !(u[a] >= 0.0 && u[a] <= (self.dims[a] - 1) as f32) {
+                return None;
+            }
+        }
+        Some(self.trilinear(u))
+    }
+    /// Trilinear interpolation at a world point; `None` outside the box.
+    pub fn sample_world(&self, p: [f64; 3]) -> Option<f32> {
+        let u = self.to_index(p);
+        self.sample_index(u.map(|v| v as f32))
+    }
+    /// Trilinear interpolation; `u` is clamped into the box.
+    #[inline(always)]
+    pub(crate) fn trilinear(&self, u: [f32; 3]) -> f32 {
+        let [nx, ny, nz] = self.dims;
+        let fx = u[0].clamp(0.0, (nx - 1) as f32);
+        let fy = u[1].clamp(0.0, (ny - 1) as f32);
+        let fz = u[2].clamp(0.0, (nz - 1) as f32);
+        let ix = (fx as usize).min(nx - 2);
+        let iy = (fy as usize).min(ny - 2);
+        let iz = (fz as usize).min(nz - 2);
+        let (tx, ty, tz) = (fx - ix as f32, fy - iy as f32, fz - iz as f32);
+        let sxy = nx * ny;
+        let b = (iz * ny + iy) * nx + ix;
+        let d = self.data;
+        let (c000, c100, c010, c110) = (d[b], d[b + 1], d[b + nx], d[b + nx + 1]);
+        let b2 = b + sxy;
+        let (c001, c101, c011, c111) = (d[b2], d[b2 + 1], d[b2 + nx], d[b2 + nx + 1]);
+        let c00 = c000 + tx * (c100 - c000);
+        let c10 = c010 + tx * (c110 - c010);
+        let c01 = c001 + tx * (c101 - c001);
+        let c11 = c011 + tx * (c111 - c011);
+        let c0 = c00 + ty * (c10 - c00);
+        let c1 = c01 + ty * (c11 - c01);
+        c0 + tz * (c1 - c0)
+    }
+}
+
+#[cfg(test)]
+mod tests;

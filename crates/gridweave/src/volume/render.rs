@@ -1,0 +1,539 @@
+//! Emission–absorption renderers (texture-based slicing and ray marching) as grid renderers,
+//! the interleaved depth-offset layout, and the one-call [`render`].
+use super::camera::{Camera, Projection, Ray};
+use super::tf::{lut_index, TransferFunction};
+use super::VolumeView;
+use crate::error::{invalid, Error, Result};
+use crate::interleave::{render_grids, Filter};
+use crate::layout::{Grid, GridRenderer, Layout, Tile};
+use crate::pattern::BasisPattern;
+use crate::rng::{hash4, to_unit};
+use rayon::prelude::*;
+use std::str::FromStr;
+
+/// Largest number of planes (or samples per ray).
+pub const MAX_PLANES: usize = 1 << 16;
+/// Largest interleaving tile side.
+pub const MAX_TILE: usize = 32;
+
+/// How the framebuffer stores the running composite.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Compositing {
+    /// f32 (no quantization).
+    Float,
+    /// Rounded to 8 bits per channel after every plane, as an 8-bit framebuffer does.
+    Bits8,
+}
+
+/// The depth offsets of the pixel classes of an m × m tile.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DepthOffsets {
+    /// Every class at offset 0: plain slicing.
+    Zero,
+    /// Stratum centres (r + ½)/m², ranks ordered so that nearby pixels get distant ranks
+    /// (farthest-point order on the tile's torus: the Bayer matrix for m = 2).
+    Regular,
+    /// Random ranks, jittered inside their stratum: (π(c) + u)/m².
+    Jittered,
+    /// Farthest-point ranks (as `Regular`), jittered inside their stratum: blue noise in the
+    /// tile with stratified depths.
+    BlueNoise,
+}
+
+impl DepthOffsets {
+    /// Names used on the command line and in Python.
+    pub const NAMES: [&'static str; 4] = ["zero", "regular", "jittered", "blue-noise"];
+}
+
+impl FromStr for DepthOffsets {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().replace('_', "-").as_str() {
+            "zero" | "none" => Ok(DepthOffsets::Zero),
+            "regular" | "bayer" | "ordered" => Ok(DepthOffsets::Regular),
+            "jittered" | "stratified" => Ok(DepthOffsets::Jittered),
+            "blue-noise" | "bluenoise" | "blue" => Ok(DepthOffsets::BlueNoise),
+            _ => Err(invalid(format!(
+                "unknown depth offsets '{s}'; known: {}",
+                Self::NAMES.join(", ")
+            ))),
+        }
+    }
+}
+
+/// Ranks of the m² pixels of the tile in farthest-point order on its torus (ties broken by
+/// a hash of the seed), row-major.
+fn farthest_point_ranks(m: usize, seed: u64) -> Vec<usize> {
+    let n = m * m;
+    let d2 = |a: usize, b: usize| {
+        let (ax, ay, bx, by) = (a % m, a / m, b % m, b / m);
+        let dx = ax.abs_diff(bx).min(m - ax.abs_diff(bx));
+        let dy = ay.abs_diff(by).min(m - ay.abs_diff(by));
+        dx * dx + dy * dy
+    };
+    let tie = |c: usize| hash4(seed, 0xd0f, c as u64, 0);
+    let mut rank = vec![usize::MAX; n];
+    let mut mind = vec![usize::MAX; n];
+    let mut cur = 0usize;
+    for r in 0..n {
+        rank[cur] = r;
+        for c in 0..n {
+            mind[c] = mind[c].min(d2(c, cur));
+        }
+        let next = (0..n)
+            .filter(|&c| rank[c] == usize::MAX)
+            .max_by_key(|&c| (mind[c], tie(c)));
+        match next {
+            Some(c) => cur = c,
+            None => break,
+        }
+    }
+    rank
+}
+
+/// The depth offsets in [0, 1) of the m² pixel classes of an m × m tile, row-major over the
+/// tile (class (i, j) at index j·m + i). Offsets are in units of the plane spacing.
+pub fn depth_offsets(kind: DepthOffsets, m: usize, seed: u64) -> Result<Vec<f64>> {
+    if !(1..=MAX_TILE).contains(&m) {
+        return Err(invalid(format!(
+            "the tile side must be between 1 and {MAX_TILE} pixels, got {m}"
+        )));
+    }
+    let n = m * m;
+    let jitter = |c: usize| to_unit(hash4(seed, 0xde9, c as u64, 1));
+    let v: Vec<f64> = match kind {
+        DepthOffsets::Zero => vec![0.0; n],
+        DepthOffsets::Regular => farthest_point_ranks(m, seed)
+            .iter()
+            .map(|&r| (r as f64 + 0.5) / n as f64)
+            .collect(),
+        DepthOffsets::BlueNoise => farthest_point_ranks(m, seed)
+            .iter()
+            .enumerate()
+            .map(|(c, &r)| (r as f64 + jitter(c)) / n as f64)
+            .collect(),
+        DepthOffsets::Jittered => {
+            let mut s = crate::rng::Stream::new(seed, 0x1e7);
+            let perm = s.permutation(n);
+            perm.iter()
+                .enumerate()
+                .map(|(c, &r)| (r as f64 + jitter(c)) / n as f64)
+                .collect()
+        }
+    };
+    Ok(v.into_iter()
+        .map(|x| if x >= 1.0 { 0.0 } else { x })
+        .collect())
+}
+
+/// The interleaving layout of volume slicing: an m × m tile whose m² grids are the pixel
+/// classes (one sample at each pixel centre), each with its depth offset as the grid's
+/// `depth` extra dimension (`offsets`, row-major over the tile, in [0, 1)).
+pub fn volume_layout(m: usize, offsets: &[f64], size: [usize; 2]) -> Result<Layout> {
+    if !(1..=MAX_TILE).contains(&m) {
+        return Err(invalid(format!(
+            "the tile side must be between 1 and {MAX_TILE} pixels, got {m}"
+        )));
+    }
+    if offsets.len() != m * m {
+        return Err(invalid(format!(
+            "a {m} × {m} tile needs {} depth offsets, got {}",
+            m * m,
+            offsets.len()
+        )));
+    }
+    let mut pts = Vec::with_capacity(3 * m * m);
+    for j in 0..m {
+        for i in 0..m {
+            pts.extend([
+                (i as f64 + 0.5) / m as f64,
+                (j as f64 + 0.5) / m as f64,
+                offsets[j * m + i],
+            ]);
+        }
+    }
+    let pattern = BasisPattern::new(pts, 3)?;
+    Layout::new(pattern, Tile::square(m as f64)?, size)
+}
+
+/// Ray geometry shared by both renderers: the camera, the depth range of the planes and the
+/// ray in voxel-index coordinates.
+struct Geometry<'a> {
+    vol: VolumeView<'a>,
+    camera: Camera,
+    near: f64,
+    /// Depth between planes.
+    delta: f64,
+    planes: usize,
+}
+
+/// A ray in voxel-index space, clipped to the box: index(z) = a + z·b for z in [z0, z1].
+struct IndexRay {
+    a: [f64; 3],
+    b: [f64; 3],
+    z0: f64,
+    z1: f64,
+    /// World length per unit of depth.
+    len: f64,
+}
+
+impl<'a> Geometry<'a> {
+    fn new(vol: VolumeView<'a>, camera: Camera, planes: usize) -> Result<Self> {
+        if !(1..=MAX_PLANES).contains(&planes) {
+            return Err(invalid(format!(
+                "the number of planes must be between 1 and {MAX_PLANES}, got {planes}"
+            )));
+        }
+        let (near, far) = camera.depth_range(vol.half_extent());
+        Ok(Geometry {
+            vol,
+            camera,
+            near,
+            delta: (far - near) / planes as f64,
+            planes,
+        })
+    }
+
+    /// The ray through pixel position (x, y), clipped to the box; `None` if it misses.
+    #[inline]
+    fn index_ray(&self, x: f64, y: f64) -> Option<IndexRay> {
+        let Ray { origin, dir } = self.camera.ray(x, y);
+        let a = self.vol.to_index(origin);
+        let s = self.vol.spacing();
+        let b = [dir[0] / s[0], dir[1] / s[1], dir[2] / s[2]];
+        let (mut z0, mut z1) = (f64::NEG_INFINITY, f64::INFINITY);
+        for ax in 0..3 {
+            let hi = (self.vol.dims()[ax] - 1) as f64;
+            if b[ax].abs() < 1e-300 {
+                if a[ax] < 0.0 || a[ax] > hi {
+                    return None;
+                }
+            } else {
+                let (t0, t1) = ((0.0 - a[ax]) / b[ax], (hi - a[ax]) / b[ax]);
+                z0 = z0.max(t0.min(t1));
+                z1 = z1.min(t0.max(t1));
+            }
+        }
+        if z0 > z1 {
+            return None;
+        }
+        let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+        Some(IndexRay { a, b, z0, z1, len })
+    }
+
+    /// Renders each sample of the grid with `f(ray, depth offset) -> rgba`, rows in parallel.
+    fn for_grid(
+        &self,
+        grid: &Grid,
+        out: &mut [f32],
+        f: impl Fn(&IndexRay, f64) -> [f32; 4] + Sync,
+    ) -> Result<()> {
+        if out.len() != grid.len() * 4 {
+            return Err(invalid(format!(
+                "grid {} needs {} values, got {}",
+                grid.index,
+                grid.len() * 4,
+                out.len()
+            )));
+        }
+        let offset = grid.extra.first().copied().unwrap_or(0.0);
+        if !(0.0..1.0).contains(&offset) {
+            return Err(invalid(format!(
+                "depth offset {offset} of grid {} is outside [0, 1)",
+                grid.index
+            )));
+        }
+        let w = grid.size[0];
+        if w == 0 {
+            return Ok(());
+        }
+        out.par_chunks_mut(w * 4).enumerate().for_each(|(b, row)| {
+            for a in 0..w {
+                let p = grid.position(a, b);
+                let c = match self.index_ray(p[0], p[1]) {
+                    Some(r) => f(&r, offset),
+                    None => [0.0; 4],
+                };
+                row[a * 4..a * 4 + 4].copy_from_slice(&c);
+            }
+        });
+        Ok(())
+    }
+}
+
+#[inline(always)]
+fn q8(v: f32) -> f32 {
+    (v * 255.0).round() * (1.0 / 255.0)
+}
+
+/// Texture-based slicing (Cabral et al. 1994): P planes perpendicular to the view axis,
+/// spaced evenly over the box's depth, each a regular pixel grid sampled with trilinear
+/// interpolation, composited back to front. A grid's depth offset δ (its first extra
+/// dimension, in [0, 1)) shifts its planes to depths near + (k + δ)·Δ.
+pub struct Slicer<'a> {
+    geo: Geometry<'a>,
+    /// Premultiplied LUT for the orthographic sample distance.
+    lut: Vec<[f32; 4]>,
+    /// (r, g, b, σ) LUT for perspective rays.
+    ext: Vec<[f32; 4]>,
+    reference: f64,
+    compositing: Compositing,
+}
+
+impl<'a> Slicer<'a> {
+    /// A slicer of `planes` planes seen by `camera`.
+    pub fn new(
+        vol: VolumeView<'a>,
+        tf: &TransferFunction,
+        camera: Camera,
+        planes: usize,
+        compositing: Compositing,
+    ) -> Result<Self> {
+        let geo = Geometry::new(vol, camera, planes)?;
+        let reference = vol.min_spacing();
+        let (lut, ext) = match geo.camera.projection() {
+            Projection::Orthographic => (tf.lut(geo.delta / reference), Vec::new()),
+            Projection::Perspective { .. } => (Vec::new(), tf.extinction_lut()),
+        };
+        Ok(Slicer {
+            geo,
+            lut,
+            ext,
+            reference,
+            compositing,
+        })
+    }
+    /// Depth between planes, world units.
+    pub fn plane_spacing(&self) -> f64 {
+        self.geo.delta
+    }
+
+    fn composite(&self, r: &IndexRay, offset: f64) -> [f32; 4] {
+        let g = &self.geo;
+        let d = g.delta;
+        // planes k with near + (k + δ)Δ in [z0, z1]
+        let k_lo = ((r.z0 - g.near) / d - offset).ceil().max(0.0);
+        let k_hi = ((r.z1 - g.near) / d - offset)
+            .floor()
+            .min(g.planes as f64 - 1.0);
+        if k_hi < k_lo {
+            return [0.0; 4];
+        }
+        let (k_lo, k_hi) = (k_lo as usize, k_hi as usize);
+        let z_base = g.near + offset * d;
+        let a = r.a.map(|v| v as f32);
+        let b = r.b.map(|v| v as f32);
+        let mut acc = [0.0f32; 4];
+        let ratio = (d * r.len / self.reference) as f32;
+        let perspective = self.lut.is_empty();
+        for k in (k_lo..=k_hi).rev() {
+            let z = (z_base + k as f64 * d) as f32;
+            let v = g
+                .vol
+                .trilinear([a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]]);
+            let s = if perspective {
+                let e = self.ext[lut_index(v)];
+                let al = 1.0 - (-e[3] * ratio).exp();
+                [e[0] * al, e[1] * al, e[2] * al, al]
+            } else {
+                self.lut[lut_index(v)]
+            };
+            let t = 1.0 - s[3];
+            for c in 0..4 {
+                acc[c] = s[c] + t * acc[c];
+            }
+            if self.compositing == Compositing::Bits8 {
+                acc = acc.map(q8);
+            }
+        }
+        acc
+    }
+}
+
+impl GridRenderer for Slicer<'_> {
+    fn render_grid(&self, grid: &Grid, out: &mut [f32]) -> Result<()> {
+        self.geo
+            .for_grid(grid, out, |r, off| self.composite(r, off))
+    }
+}
+
+/// An equidistant ray marcher: samples Δ apart along each ray (Δ = the slicer's plane
+/// spacing for the same P), starting at the ray's entry into the box shifted by the grid's
+/// depth offset δ·Δ, composited front to back with early termination.
+pub struct RayMarcher<'a> {
+    geo: Geometry<'a>,
+    lut: Vec<[f32; 4]>,
+    step: f64,
+    stop: f32,
+    compositing: Compositing,
+}
+
+impl<'a> RayMarcher<'a> {
+    /// A ray marcher with `planes` samples over the box's depth along the view axis; rays stop
+    /// once their opacity reaches `early_termination` (1 disables it).
+    pub fn new(
+        vol: VolumeView<'a>,
+        tf: &TransferFunction,
+        camera: Camera,
+        planes: usize,
+        early_termination: f32,
+        compositing: Compositing,
+    ) -> Result<Self> {
+        if !(early_termination > 0.0 && early_termination <= 1.0) {
+            return Err(invalid(format!(
+                "early termination must lie in (0, 1], got {early_termination}"
+            )));
+        }
+        let geo = Geometry::new(vol, camera, planes)?;
+        let step = geo.delta;
+        let lut = tf.lut(step / vol.min_spacing());
+        Ok(RayMarcher {
+            geo,
+            lut,
+            step,
+            stop: early_termination,
+            compositing,
+        })
+    }
+    /// Distance between samples along a ray, world units.
+    pub fn step(&self) -> f64 {
+        self.step
+    }
+
+    fn march(&self, r: &IndexRay, offset: f64) -> [f32; 4] {
+        let dz = self.step / r.len;
+        let n = ((r.z1 - r.z0) / dz - offset).floor();
+        if n < 0.0 {
+            return [0.0; 4];
+        }
+        let z0 = r.z0 + offset * dz;
+        let a = r.a.map(|v| v as f32);
+        let b = r.b.map(|v| v as f32);
+        let mut acc = [0.0f32; 4];
+        for k in 0..=(n as usize) {
+            let z = (z0 + k as f64 * dz) as f32;
+            let v = self
+                .geo
+                .vol
+                .trilinear([a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]]);
+            let s = self.lut[lut_index(v)];
+            let t = 1.0 - acc[3];
+            for c in 0..4 {
+                acc[c] += t * s[c];
+            }
+            if self.compositing == Compositing::Bits8 {
+                acc = acc.map(q8);
+            }
+            if acc[3] >= self.stop {
+                break;
+            }
+        }
+        acc
+    }
+}
+
+impl GridRenderer for RayMarcher<'_> {
+    fn render_grid(&self, grid: &Grid, out: &mut [f32]) -> Result<()> {
+        self.geo.for_grid(grid, out, |r, off| self.march(r, off))
+    }
+}
+
+/// Which renderer and layout [`render`] uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RenderMethod {
+    /// Plain texture-based slicing (tile 1 × 1, no offsets).
+    Slices,
+    /// Interleaved slicing: m × m pixel classes with their own depth offsets.
+    Interleaved,
+    /// Ray marching with the interleaved start offsets of the tile (none for tile 1).
+    RayMarch,
+}
+
+impl FromStr for RenderMethod {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "slices" | "slicing" | "plain" => Ok(RenderMethod::Slices),
+            "interleaved" => Ok(RenderMethod::Interleaved),
+            "raymarch" | "ray-march" | "raymarching" => Ok(RenderMethod::RayMarch),
+            _ => Err(invalid(format!(
+                "unknown volume method '{s}'; known: slices, interleaved, raymarch"
+            ))),
+        }
+    }
+}
+
+/// Everything [`render`] needs besides the volume and the transfer function.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Renderer and layout.
+    pub method: RenderMethod,
+    /// Number of planes (samples over the box's depth).
+    pub planes: usize,
+    /// Tile side m (pixel classes m × m).
+    pub tile: usize,
+    /// The depth offsets of the classes.
+    pub offsets: DepthOffsets,
+    /// Seed of the offsets.
+    pub seed: u64,
+    /// Image size (W, H).
+    pub size: [usize; 2],
+    /// Direction from the volume centre to the eye.
+    pub view: [f64; 3],
+    /// Up direction in the image (default +z).
+    pub up: Option<[f64; 3]>,
+    /// Camera projection.
+    pub projection: Projection,
+    /// Framebuffer precision.
+    pub compositing: Compositing,
+    /// Opacity at which the ray marcher stops.
+    pub early_termination: f32,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            method: RenderMethod::Interleaved,
+            planes: 60,
+            tile: 2,
+            offsets: DepthOffsets::BlueNoise,
+            seed: 0,
+            size: [512, 512],
+            view: [0.0, -1.0, 0.0],
+            up: None,
+            projection: Projection::Orthographic,
+            compositing: Compositing::Float,
+            early_termination: 0.999,
+        }
+    }
+}
+
+/// Renders a volume: returns H × W × 4 premultiplied linear RGBA (over black), streamed grid
+/// by grid through the interleaver (one pass, whatever P).
+pub fn render(vol: VolumeView<'_>, tf: &TransferFunction, o: &RenderOptions) -> Result<Vec<f32>> {
+    let camera = Camera::new(o.view, o.up, o.projection, o.size, vol.radius())?;
+    let (m, kind) = match o.method {
+        RenderMethod::Slices => (1, DepthOffsets::Zero),
+        _ if o.tile == 1 => (1, DepthOffsets::Zero),
+        _ => (o.tile, o.offsets),
+    };
+    let offsets = depth_offsets(kind, m, o.seed)?;
+    let layout = volume_layout(m, &offsets, o.size)?;
+    match o.method {
+        RenderMethod::Slices | RenderMethod::Interleaved => {
+            let s = Slicer::new(vol, tf, camera, o.planes, o.compositing)?;
+            render_grids(&layout, &s, Filter::Box)
+        }
+        RenderMethod::RayMarch => {
+            let r = RayMarcher::new(
+                vol,
+                tf,
+                camera,
+                o.planes,
+                o.early_termination,
+                o.compositing,
+            )?;
+            render_grids(&layout, &r, Filter::Box)
+        }
+    }
+}

@@ -1,0 +1,331 @@
+use super::*;
+use crate::interleave::{render_grids, Filter};
+
+fn constant_volume(dims: [usize; 3], spacing: [f64; 3], v: f32) -> Volume {
+    Volume::new(dims, spacing, vec![v; dims[0] * dims[1] * dims[2]]).unwrap()
+}
+
+fn opts(method: RenderMethod, planes: usize, size: usize) -> RenderOptions {
+    RenderOptions {
+        method,
+        planes,
+        size: [size, size],
+        ..RenderOptions::default()
+    }
+}
+
+fn rmse(a: &[f32], b: &[f32]) -> f64 {
+    (a.iter()
+        .zip(b)
+        .map(|(x, y)| ((x - y) as f64).powi(2))
+        .sum::<f64>()
+        / a.len() as f64)
+        .sqrt()
+}
+
+#[test]
+fn trilinear_reproduces_voxels_and_linear_fields() {
+    let dims = [5, 4, 3];
+    let f = |x: f64, y: f64, z: f64| 0.1 + 0.05 * x - 0.03 * y + 0.07 * z;
+    let mut data = Vec::new();
+    for k in 0..3 {
+        for j in 0..4 {
+            for i in 0..5 {
+                data.push(f(i as f64, j as f64, k as f64) as f32);
+            }
+        }
+    }
+    let v = Volume::new(dims, [1.0, 2.0, 0.5], data).unwrap();
+    let view = v.view();
+    assert_eq!(
+        view.sample_index([2.0, 1.0, 1.0]),
+        Some(view.voxel(2, 1, 1))
+    );
+    for u in [
+        [0.3, 0.7, 1.9],
+        [3.99, 2.5, 0.01],
+        [4.0, 3.0, 2.0],
+        [0.0, 0.0, 0.0],
+    ] {
+        let s = view.sample_index(u).unwrap() as f64;
+        assert!(
+            (s - f(u[0] as f64, u[1] as f64, u[2] as f64)).abs() < 1e-6,
+            "{u:?}"
+        );
+    }
+    assert_eq!(view.sample_index([-0.01, 1.0, 1.0]), None);
+    assert_eq!(view.sample_index([1.0, 3.01, 1.0]), None);
+    // world coordinates are centred: the centre of the box is voxel (2, 1.5, 1)
+    let c = view.sample_world([0.0, 0.0, 0.0]).unwrap() as f64;
+    assert!((c - f(2.0, 1.5, 1.0)).abs() < 1e-6);
+}
+
+#[test]
+fn volumes_reject_bad_input() {
+    assert!(Volume::new([2, 2, 2], [1.0; 3], vec![0.0; 7]).is_err());
+    assert!(Volume::new([1, 2, 2], [1.0; 3], vec![0.0; 4]).is_err());
+    assert!(Volume::new([2, 2, 2], [1.0, 0.0, 1.0], vec![0.0; 8]).is_err());
+    let mut d = vec![0.5; 8];
+    d[5] = f32::NAN;
+    let e = Volume::new([2, 2, 2], [1.0; 3], d).unwrap_err().to_string();
+    assert!(e.contains("(1, 0, 1)") && e.contains("NaN"), "{e}");
+    let v = constant_volume([4, 4, 4], [1.0; 3], 0.5);
+    let tf = TransferFunction::constant([1.0, 1.0, 1.0, 0.1]).unwrap();
+    for o in [
+        RenderOptions {
+            planes: 0,
+            ..opts(RenderMethod::Slices, 1, 8)
+        },
+        RenderOptions {
+            view: [0.0; 3],
+            ..opts(RenderMethod::Slices, 4, 8)
+        },
+        RenderOptions {
+            tile: 0,
+            ..opts(RenderMethod::Interleaved, 4, 8)
+        },
+        RenderOptions {
+            tile: 99,
+            ..opts(RenderMethod::Interleaved, 4, 8)
+        },
+        RenderOptions {
+            size: [0, 8],
+            ..opts(RenderMethod::Slices, 4, 8)
+        },
+        RenderOptions {
+            projection: Projection::Perspective { fov_deg: 0.0 },
+            ..opts(RenderMethod::Slices, 4, 8)
+        },
+    ] {
+        assert!(render(v.view(), &tf, &o).is_err(), "{o:?}");
+    }
+    assert!(
+        TransferFunction::new(vec![[0.5, 0.0, 0.0, 0.0, 0.1], [0.4, 0.0, 0.0, 0.0, 0.1]]).is_err()
+    );
+    assert!(TransferFunction::new(vec![[0.5, 0.0, 0.0, 0.0, 1.5]]).is_err());
+    assert!(TransferFunction::preset("nope").is_err());
+}
+
+#[test]
+fn transfer_function_interpolates_and_corrects_opacity() {
+    let tf =
+        TransferFunction::new(vec![[0.2, 0.0, 0.0, 0.0, 0.0], [0.6, 1.0, 0.5, 0.0, 0.4]]).unwrap();
+    assert_eq!(tf.eval(0.0), [0.0; 4]);
+    assert_eq!(tf.eval(1.0), [1.0, 0.5, 0.0, 0.4]);
+    let m = tf.eval(0.4);
+    assert!((m[0] - 0.5).abs() < 1e-6 && (m[3] - 0.2).abs() < 1e-6);
+    // two samples at distance 1 compose to one sample at distance 2
+    let l1 = tf.lut(1.0);
+    let l2 = tf.lut(2.0);
+    for i in [0, 2000, LUT_SIZE - 1] {
+        let a1 = l1[i][3];
+        assert!((1.0 - (1.0 - a1) * (1.0 - a1) - l2[i][3]).abs() < 1e-6);
+    }
+    for name in TransferFunction::PRESETS {
+        TransferFunction::preset(name).unwrap();
+    }
+}
+
+/// A homogeneous volume seen along an axis and obliquely: 1 − A is the transmittance
+/// exp(−σ·L), L the ray's length in the box, within the discretization error of one sample.
+#[test]
+fn homogeneous_slab_gives_analytic_transmittance() {
+    let dims = [9, 9, 17];
+    let spacing = [1.0, 1.0, 0.5];
+    let vol = constant_volume(dims, spacing, 0.7);
+    let alpha = 0.05f32; // per reference distance = min spacing 0.5
+    let colour = [0.8, 0.4, 0.2];
+    let tf = TransferFunction::constant([colour[0], colour[1], colour[2], alpha]).unwrap();
+    let sigma = -(1.0 - alpha as f64).ln() / 0.5;
+    let size = 33;
+    let centre = (size / 2) * size + size / 2;
+    // along z: every plane lies in the box, P·Δ = L exactly
+    let o = RenderOptions {
+        view: [0.0, 0.0, 1.0],
+        ..opts(RenderMethod::Slices, 50, size)
+    };
+    let img = render(vol.view(), &tf, &o).unwrap();
+    let l = 16.0 * 0.5;
+    let t = (-sigma * l).exp();
+    let a = img[centre * 4 + 3] as f64;
+    assert!((1.0 - a - t).abs() < 1e-5, "{} vs {t}", 1.0 - a);
+    for c in 0..3 {
+        assert!((img[centre * 4 + c] as f64 - colour[c] as f64 * a).abs() < 1e-5);
+    }
+    // oblique: the ray crosses the box through the centre; L = the chord length
+    let view = [0.3, -0.5, 1.0];
+    let n = (0.09f64 + 0.25 + 1.0).sqrt();
+    let dir = [0.3 / n, -0.5 / n, 1.0 / n];
+    let half = [4.0, 4.0, 4.0];
+    let chord = 2.0
+        * (0..3)
+            .map(|k| half[k] / dir[k].abs())
+            .fold(f64::INFINITY, f64::min);
+    let t = (-sigma * chord).exp();
+    for method in [RenderMethod::Slices, RenderMethod::RayMarch] {
+        for proj in [
+            Projection::Orthographic,
+            Projection::Perspective { fov_deg: 20.0 },
+        ] {
+            let planes = 200;
+            let o = RenderOptions {
+                view,
+                projection: proj,
+                ..opts(method, planes, size)
+            };
+            let img = render(vol.view(), &tf, &o).unwrap();
+            // the plane spacing Δ along the view axis; the error is at most one sample's
+            // worth of extinction: |T − exp(−σL)| ≤ exp(−σL)·(exp(σΔ) − 1)
+            let cam = Camera::new(view, None, proj, [size, size], vol.view().radius()).unwrap();
+            let (near, far) = cam.depth_range(vol.view().half_extent());
+            let delta = (far - near) / planes as f64;
+            let bound = t * ((sigma * delta).exp() - 1.0) + 1e-5;
+            let got = 1.0 - img[centre * 4 + 3] as f64;
+            assert!(
+                (got - t).abs() <= bound,
+                "{method:?} {proj:?}: {got} vs {t} ± {bound}"
+            );
+        }
+    }
+}
+
+#[test]
+fn images_converge_as_planes_grow() {
+    let vol = marschner_lobb(21).unwrap();
+    let tf = TransferFunction::preset("mlobb").unwrap();
+    let view = [0.4, -1.0, 0.6];
+    let reference = render(
+        vol.view(),
+        &tf,
+        &RenderOptions {
+            view,
+            ..opts(RenderMethod::Slices, 2048, 40)
+        },
+    )
+    .unwrap();
+    let errs: Vec<f64> = [8, 32, 128, 512]
+        .iter()
+        .map(|&p| {
+            rmse(
+                &render(
+                    vol.view(),
+                    &tf,
+                    &RenderOptions {
+                        view,
+                        ..opts(RenderMethod::Slices, p, 40)
+                    },
+                )
+                .unwrap(),
+                &reference,
+            )
+        })
+        .collect();
+    assert!(errs.windows(2).all(|w| w[1] < w[0]), "{errs:?}");
+    assert!(errs[3] < 0.01, "{errs:?}");
+    // the ray marcher converges to the same image
+    let rm = render(
+        vol.view(),
+        &tf,
+        &RenderOptions {
+            view,
+            early_termination: 1.0,
+            ..opts(RenderMethod::RayMarch, 2048, 40)
+        },
+    )
+    .unwrap();
+    assert!(rmse(&rm, &reference) < 0.005, "{}", rmse(&rm, &reference));
+}
+
+#[test]
+fn zero_offsets_reproduce_plain_slicing_exactly() {
+    let vol = marschner_lobb(17).unwrap();
+    let tf = TransferFunction::preset("mlobb").unwrap();
+    let o = RenderOptions {
+        view: [1.0, -0.3, 0.2],
+        ..opts(RenderMethod::Slices, 30, 36)
+    };
+    let plain = render(vol.view(), &tf, &o).unwrap();
+    let cam = Camera::new(o.view, None, o.projection, o.size, vol.view().radius()).unwrap();
+    let slicer = Slicer::new(vol.view(), &tf, cam, 30, Compositing::Float).unwrap();
+    for m in [2, 3] {
+        let layout =
+            volume_layout(m, &depth_offsets(DepthOffsets::Zero, m, 0).unwrap(), o.size).unwrap();
+        let il = render_grids(&layout, &slicer, Filter::Box).unwrap();
+        assert_eq!(il, plain, "tile {m}");
+    }
+    // and non-zero offsets change the image
+    let il = render(
+        vol.view(),
+        &tf,
+        &RenderOptions {
+            method: RenderMethod::Interleaved,
+            ..o.clone()
+        },
+    )
+    .unwrap();
+    assert_ne!(il, plain);
+}
+
+#[test]
+fn offsets_are_stratified_and_every_pixel_gets_one_class() {
+    for kind in [
+        DepthOffsets::Regular,
+        DepthOffsets::Jittered,
+        DepthOffsets::BlueNoise,
+    ] {
+        for m in [1, 2, 3, 4, 8] {
+            let off = depth_offsets(kind, m, 7).unwrap();
+            let n = m * m;
+            let mut strata: Vec<usize> = off
+                .iter()
+                .map(|&d| (d * n as f64).floor() as usize)
+                .collect();
+            assert!(off.iter().all(|d| (0.0..1.0).contains(d)));
+            strata.sort_unstable();
+            assert_eq!(strata, (0..n).collect::<Vec<_>>(), "{kind:?} m={m}");
+            let layout = volume_layout(m, &off, [13, 10]).unwrap();
+            assert!(layout.counts().iter().all(|&c| c == 1));
+        }
+    }
+    // m = 2, farthest-point order: ranks 0 and 1 on a diagonal (the Bayer matrix up to symmetry)
+    let r = depth_offsets(DepthOffsets::Regular, 2, 0).unwrap();
+    let rank = |i: usize| (r[i] * 4.0) as usize;
+    assert_eq!(rank(0) + rank(3), 1);
+    assert_eq!(rank(1) + rank(2), 5);
+    assert!(volume_layout(2, &[0.0; 3], [8, 8]).is_err());
+}
+
+#[test]
+fn eight_bit_framebuffer_quantizes() {
+    let vol = marschner_lobb(17).unwrap();
+    let tf = TransferFunction::preset("mlobb").unwrap();
+    let o = RenderOptions {
+        compositing: Compositing::Bits8,
+        ..opts(RenderMethod::Slices, 120, 24)
+    };
+    let img = render(vol.view(), &tf, &o).unwrap();
+    assert!(img
+        .iter()
+        .all(|v| ((v * 255.0) - (v * 255.0).round()).abs() < 1e-3));
+    let float = render(vol.view(), &tf, &opts(RenderMethod::Slices, 120, 24)).unwrap();
+    // many thin samples are lost in 8 bits: the quantized image is darker on average
+    let mean = |v: &[f32]| v.iter().skip(3).step_by(4).map(|&x| x as f64).sum::<f64>();
+    assert!(mean(&img) < mean(&float));
+}
+
+#[test]
+fn synthetic_volumes() {
+    let ml = marschner_lobb(41).unwrap();
+    assert_eq!(ml.dims(), [41, 41, 41]);
+    // at the centre r = 0: ρ = (1 + α·2) / (2(1 + α)) = 0.6
+    assert!((ml.view().voxel(20, 20, 20) - 0.6).abs() < 1e-6);
+    assert!(ml.data().iter().all(|v| (0.0..=1.0).contains(v)));
+    let ph = phantom(65).unwrap();
+    let v = ph.view();
+    assert_eq!(v.voxel(0, 0, 0), 0.0); // air
+    assert!((v.voxel(32, 32, 32) - 0.2).abs() < 1e-6); // brain
+                                                       // the skull at the back, y in [−0.92, −0.8924]: voxel j = 3 (y = −0.906 ± 1/128) is bone
+    assert_eq!(v.voxel(32, 3, 32), 1.0);
+    assert_eq!(v.voxel(32, 1, 32), 0.0);
+    assert!(marschner_lobb(1).is_err());
+}

@@ -1,0 +1,167 @@
+//! Transfer functions: piecewise-linear RGBA over the normalised value, with opacity
+//! correction for the sample spacing.
+use crate::error::{invalid, Result};
+
+/// Entries of a transfer function's lookup table over [0, 1].
+pub const LUT_SIZE: usize = 4096;
+
+/// Largest opacity a control point may give: an opacity of exactly 1 has infinite extinction.
+const MAX_ALPHA: f32 = 0.999_999;
+
+/// A piecewise-linear map from the normalised value v ∈ [0, 1] to (r, g, b, α).
+///
+/// α is the opacity of one sample at the reference distance (the volume's smallest voxel
+/// spacing); a sample at distance Δ gets α′ = 1 − (1 − α)^(Δ / reference), so the image does
+/// not depend on the number of planes except through the discretization. Colours are
+/// emission, composited premultiplied.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TransferFunction {
+    points: Vec<[f32; 5]>,
+}
+
+impl TransferFunction {
+    /// Control points (v, r, g, b, α), v strictly increasing in [0, 1], every component in [0, 1].
+    /// Values below the first point take its colour, above the last the last one's.
+    pub fn new(points: Vec<[f32; 5]>) -> Result<Self> {
+        if points.is_empty() {
+            return Err(invalid(
+                "a transfer function needs at least one control point",
+            ));
+        }
+        for (i, p) in points.iter().enumerate() {
+            if let Some(c) = p.iter().find(|c| !(0.0..=1.0).contains(*c)) {
+                return Err(invalid(format!(
+                    "transfer-function point {i} has component {c}; every value, colour and opacity must lie in [0, 1]"
+                )));
+            }
+            if i > 0 && p[0] <= points[i - 1][0] {
+                return Err(invalid(format!(
+                    "transfer-function values must increase: point {i} has {} after {}",
+                    p[0],
+                    points[i - 1][0]
+                )));
+            }
+        }
+        Ok(TransferFunction { points })
+    }
+
+    /// A constant colour and opacity for every value.
+    pub fn constant(rgba: [f32; 4]) -> Result<Self> {
+        TransferFunction::new(vec![[0.0, rgba[0], rgba[1], rgba[2], rgba[3]]])
+    }
+
+    /// Names of the presets.
+    pub const PRESETS: [&'static str; 5] =
+        ["ct-bone", "ct-skin-bone", "mr-head", "mlobb", "phantom"];
+
+    /// A preset by name: `ct-bone`, `ct-skin-bone`, `mr-head`, `mlobb`, `phantom`.
+    pub fn preset(name: &str) -> Result<Self> {
+        let p: Vec<[f32; 5]> = match name.trim().to_ascii_lowercase().as_str() {
+            // CT normalised by its range (CThead: 0–3272): bone from about 0.38 up.
+            "ct-bone" => vec![
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.36, 0.9, 0.85, 0.75, 0.0],
+                [0.45, 0.95, 0.92, 0.85, 0.35],
+                [1.0, 1.0, 1.0, 0.95, 0.6],
+            ],
+            // Skin as a faint shell, bone opaque.
+            "ct-skin-bone" => vec![
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.16, 0.9, 0.6, 0.45, 0.0],
+                [0.22, 0.9, 0.6, 0.45, 0.03],
+                [0.3, 0.9, 0.65, 0.5, 0.01],
+                [0.36, 0.9, 0.85, 0.75, 0.0],
+                [0.45, 0.95, 0.92, 0.85, 0.35],
+                [1.0, 1.0, 1.0, 0.95, 0.6],
+            ],
+            // MR (FLAIR, normalised by its range): scalp and tissue semi-transparent.
+            "mr-head" => vec![
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.12, 0.5, 0.4, 0.6, 0.0],
+                [0.3, 0.8, 0.6, 0.5, 0.02],
+                [0.5, 0.95, 0.85, 0.7, 0.08],
+                [1.0, 1.0, 1.0, 1.0, 0.3],
+            ],
+            // A thin shell around the iso-value 0.5, the usual Marschner–Lobb rendering.
+            "mlobb" => vec![
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.42, 0.3, 0.5, 1.0, 0.0],
+                [0.5, 1.0, 0.9, 0.6, 0.5],
+                [0.58, 1.0, 0.4, 0.2, 0.0],
+                [1.0, 1.0, 0.4, 0.2, 0.0],
+            ],
+            // The synthetic phantom: faint skull, visible brain features.
+            "phantom" => vec![
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.1, 0.2, 0.3, 0.8, 0.0],
+                [0.2, 0.5, 0.6, 0.9, 0.01],
+                [0.3, 1.0, 0.7, 0.3, 0.15],
+                [0.5, 1.0, 0.9, 0.8, 0.02],
+                [1.0, 1.0, 1.0, 1.0, 0.04],
+            ],
+            _ => {
+                return Err(invalid(format!(
+                    "unknown transfer function '{name}'; presets: {}",
+                    Self::PRESETS.join(", ")
+                )))
+            }
+        };
+        TransferFunction::new(p)
+    }
+
+    /// The control points.
+    pub fn points(&self) -> &[[f32; 5]] {
+        &self.points
+    }
+
+    /// (r, g, b, α) at value `v` (linear between control points, clamped outside).
+    pub fn eval(&self, v: f32) -> [f32; 4] {
+        let p = &self.points;
+        let rgba = |q: &[f32; 5]| [q[1], q[2], q[3], q[4]];
+        if v <= p[0][0] {
+            return rgba(&p[0]);
+        }
+        for w in p.windows(2) {
+            if v <= w[1][0] {
+                let t = (v - w[0][0]) / (w[1][0] - w[0][0]);
+                return [1, 2, 3, 4].map(|c| w[0][c] + t * (w[1][c] - w[0][c]));
+            }
+        }
+        rgba(&p[p.len() - 1])
+    }
+
+    /// Lookup table of premultiplied (r·α′, g·α′, b·α′, α′) for samples `ratio` reference
+    /// distances apart (α′ = 1 − (1 − α)^ratio).
+    pub fn lut(&self, ratio: f64) -> Vec<[f32; 4]> {
+        (0..LUT_SIZE)
+            .map(|i| {
+                let c = self.eval(i as f32 / (LUT_SIZE - 1) as f32);
+                let a = c[3].min(MAX_ALPHA) as f64;
+                let a2 = (1.0 - (1.0 - a).powf(ratio)) as f32;
+                [c[0] * a2, c[1] * a2, c[2] * a2, a2]
+            })
+            .collect()
+    }
+
+    /// Lookup table of (r, g, b, σ) with σ = −ln(1 − α) the extinction per reference distance,
+    /// for rays whose sample distance varies (perspective slicing).
+    pub fn extinction_lut(&self) -> Vec<[f32; 4]> {
+        (0..LUT_SIZE)
+            .map(|i| {
+                let c = self.eval(i as f32 / (LUT_SIZE - 1) as f32);
+                [
+                    c[0],
+                    c[1],
+                    c[2],
+                    -(1.0 - c[3].min(MAX_ALPHA) as f64).ln() as f32,
+                ]
+            })
+            .collect()
+    }
+}
+
+/// Index of value `v` in a lookup table (nearest entry; values outside [0, 1] clamp).
+#[inline(always)]
+pub(crate) fn lut_index(v: f32) -> usize {
+    ((v * (LUT_SIZE - 1) as f32 + 0.5).max(0.0) as usize).min(LUT_SIZE - 1)
+}
