@@ -11,15 +11,18 @@ from typing import Any
 
 import numpy as np
 
-BENCHES: dict[str, str] = {
-    "patterns": "blue-noise and fpo generation against a SciPy Voronoi Lloyd loop",
-    "periodogram": "matrix-product periodogram against a direct per-frequency loop",
+# name -> (module, function, description); each function takes quick and returns {"rows": [...]}
+BENCHES: dict[str, tuple[str, str, str]] = {
+    "patterns": ("gridweave.bench_suite", "patterns_bench",
+                 "blue-noise and fpo generation against a SciPy Voronoi Lloyd loop"),
+    "periodogram": ("gridweave.bench_suite", "periodogram_bench",
+                    "matrix-product periodogram against a direct per-frequency loop"),
 }
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="benchmarks (ratios measured in one run)",
-                       description="Benchmarks: " + "; ".join(f"{k}: {v}" for k, v in BENCHES.items()),
+                       description="Benchmarks: " + "; ".join(f"{k}: {v[2]}" for k, v in BENCHES.items()),
                        epilog="example: gridweave bench periodogram --json")
     p.add_argument("what", choices=[*BENCHES, "all"])
     p.add_argument("--json", action="store_true")
@@ -45,12 +48,15 @@ def machine() -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gridweave import bench_suite
+    import importlib
+
+    from gridweave.cli.progress import track
 
     out: dict[str, Any] = {"machine": machine()}
     names = list(BENCHES) if args.what == "all" else [args.what]
-    for name in names:
-        out[name] = getattr(bench_suite, name)(quick=args.quick)
+    for name in track(names, "benchmarks", quiet=args.json):
+        module, func, _ = BENCHES[name]
+        out[name] = getattr(importlib.import_module(module), func)(quick=args.quick)
     if args.json:
         print(json.dumps(out, indent=2, default=lambda o: float(o) if isinstance(o, np.floating) else str(o)))
     else:
