@@ -15,7 +15,9 @@ pub(crate) fn to_py(e: gridweave::Error) -> PyErr {
 /// A count from Python (which may be negative) as usize, with a clear message.
 pub(crate) fn count(name: &str, v: i64, min: i64) -> PyResult<usize> {
     if v < min {
-        return Err(PyValueError::new_err(format!("{name} must be at least {min}, got {v}")));
+        return Err(PyValueError::new_err(format!(
+            "{name} must be at least {min}, got {v}"
+        )));
     }
     Ok(v as usize)
 }
@@ -26,9 +28,23 @@ pub(crate) fn rows(a: &PyReadonlyArray2<'_, f64>) -> (Vec<f64>, usize) {
     (v.iter().copied().collect(), v.shape()[1])
 }
 
-/// An (n, d) array from row-major values.
-pub(crate) fn array2<'py, T: Element>(py: Python<'py>, v: Vec<T>, d: usize) -> PyResult<Bound<'py, PyArray2<T>>> {
-    let n = if d == 0 { 0 } else { v.len() / d };
+/// An (n, d) array from row-major values (d > 0).
+pub(crate) fn array2<'py, T: Element>(
+    py: Python<'py>,
+    v: Vec<T>,
+    d: usize,
+) -> PyResult<Bound<'py, PyArray2<T>>> {
+    let n = v.len().checked_div(d).unwrap_or(0);
+    table(py, v, n, d)
+}
+
+/// An (n, d) array from row-major values, n given (so that d may be 0).
+pub(crate) fn table<'py, T: Element>(
+    py: Python<'py>,
+    v: Vec<T>,
+    n: usize,
+    d: usize,
+) -> PyResult<Bound<'py, PyArray2<T>>> {
     v.into_pyarray(py).reshape([n, d])
 }
 

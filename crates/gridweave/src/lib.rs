@@ -6,6 +6,8 @@
 //! renders coherently as a low-resolution image, and the [`Interleaver`] puts the grid
 //! images back together at full resolution with the pixel filter.
 #![warn(missing_docs)]
+// Index loops over points and dimensions read as the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 mod error;
 pub mod interleave;

@@ -1,0 +1,7 @@
+"""``python -m gridweave``."""
+
+import sys
+
+from gridweave.cli import main
+
+sys.exit(main())
