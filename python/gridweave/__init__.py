@@ -16,6 +16,8 @@ Examples
 from gridweave import analysis, patterns
 from gridweave.errors import Error, FormatError, UsageError
 from gridweave.layout import Layout
+from gridweave.volume import Volume, load_volume, render_volume
 
-__all__ = ["Error", "FormatError", "Layout", "UsageError", "analysis", "patterns"]
+__all__ = ["Error", "FormatError", "Layout", "UsageError", "Volume", "analysis", "load_volume", "patterns",
+           "render_volume"]
 __version__ = "0.1.0"

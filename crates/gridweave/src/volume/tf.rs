@@ -57,30 +57,30 @@ impl TransferFunction {
     /// A preset by name: `ct-bone`, `ct-skin-bone`, `mr-head`, `mlobb`, `phantom`.
     pub fn preset(name: &str) -> Result<Self> {
         let p: Vec<[f32; 5]> = match name.trim().to_ascii_lowercase().as_str() {
-            // CT normalised by its range (CThead: 0–3272): bone from about 0.38 up.
+            // CT normalised by its range (CThead: 0–3272; soft tissue near 0.32, bone above 0.4).
             "ct-bone" => vec![
                 [0.0, 0.0, 0.0, 0.0, 0.0],
-                [0.36, 0.9, 0.85, 0.75, 0.0],
-                [0.45, 0.95, 0.92, 0.85, 0.35],
-                [1.0, 1.0, 1.0, 0.95, 0.6],
+                [0.38, 0.9, 0.85, 0.75, 0.0],
+                [0.45, 1.0, 0.95, 0.85, 0.04],
+                [1.0, 1.0, 1.0, 0.95, 0.1],
             ],
-            // Skin as a faint shell, bone opaque.
+            // Skin as a faint shell, bone semi-transparent.
             "ct-skin-bone" => vec![
                 [0.0, 0.0, 0.0, 0.0, 0.0],
-                [0.16, 0.9, 0.6, 0.45, 0.0],
-                [0.22, 0.9, 0.6, 0.45, 0.03],
-                [0.3, 0.9, 0.65, 0.5, 0.01],
-                [0.36, 0.9, 0.85, 0.75, 0.0],
-                [0.45, 0.95, 0.92, 0.85, 0.35],
-                [1.0, 1.0, 1.0, 0.95, 0.6],
+                [0.14, 0.9, 0.55, 0.4, 0.0],
+                [0.22, 0.9, 0.6, 0.45, 0.012],
+                [0.3, 0.9, 0.65, 0.5, 0.004],
+                [0.38, 0.9, 0.85, 0.75, 0.0],
+                [0.45, 1.0, 0.95, 0.85, 0.03],
+                [1.0, 1.0, 1.0, 0.95, 0.08],
             ],
-            // MR (FLAIR, normalised by its range): scalp and tissue semi-transparent.
+            // MR (FLAIR, normalised by its range): tissue semi-transparent, bright lesions denser.
             "mr-head" => vec![
                 [0.0, 0.0, 0.0, 0.0, 0.0],
-                [0.12, 0.5, 0.4, 0.6, 0.0],
-                [0.3, 0.8, 0.6, 0.5, 0.02],
-                [0.5, 0.95, 0.85, 0.7, 0.08],
-                [1.0, 1.0, 1.0, 1.0, 0.3],
+                [0.1, 0.4, 0.3, 0.5, 0.0],
+                [0.3, 0.8, 0.55, 0.45, 0.004],
+                [0.5, 1.0, 0.85, 0.7, 0.015],
+                [1.0, 1.0, 1.0, 1.0, 0.05],
             ],
             // A thin shell around the iso-value 0.5, the usual Marschner–Lobb rendering.
             "mlobb" => vec![
@@ -90,14 +90,14 @@ impl TransferFunction {
                 [0.58, 1.0, 0.4, 0.2, 0.0],
                 [1.0, 1.0, 0.4, 0.2, 0.0],
             ],
-            // The synthetic phantom: faint skull, visible brain features.
+            // The synthetic phantom: faint skull and brain, the brighter features visible.
             "phantom" => vec![
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.1, 0.2, 0.3, 0.8, 0.0],
-                [0.2, 0.5, 0.6, 0.9, 0.01],
-                [0.3, 1.0, 0.7, 0.3, 0.15],
-                [0.5, 1.0, 0.9, 0.8, 0.02],
-                [1.0, 1.0, 1.0, 1.0, 0.04],
+                [0.2, 0.4, 0.5, 0.9, 0.004],
+                [0.3, 1.0, 0.7, 0.3, 0.05],
+                [0.5, 1.0, 0.9, 0.8, 0.004],
+                [1.0, 1.0, 1.0, 1.0, 0.01],
             ],
             _ => {
                 return Err(invalid(format!(

@@ -1,0 +1,126 @@
+//! Volume rendering: slicing, interleaved slicing and ray marching of a NumPy volume.
+use crate::{array2, count, to_py};
+use gridweave::volume::{
+    self, Compositing, DepthOffsets, Projection, RenderOptions, TransferFunction, VolumeView,
+};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3,
+    PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+fn transfer_function(points: &PyReadonlyArray2<'_, f32>) -> PyResult<TransferFunction> {
+    let a = points.as_array();
+    if a.shape()[1] != 5 {
+        return Err(PyValueError::new_err(format!(
+            "a transfer function is an (n, 5) array of (value, r, g, b, alpha), got {} columns",
+            a.shape()[1]
+        )));
+    }
+    let pts = a.rows().into_iter().map(|r| [r[0], r[1], r[2], r[3], r[4]]).collect();
+    TransferFunction::new(pts).map_err(to_py)
+}
+
+/// Renders a (nz, ny, nx) float32 C-contiguous volume; returns (H, W, 4) float32 RGBA.
+#[pyfunction]
+#[pyo3(signature = (data, spacing, tf, method="interleaved", planes=60, tile=2, offsets="blue-noise", seed=0,
+    size=(512, 512), view=(0.0, -1.0, 0.0), up=None, projection="orthographic", bits8=false,
+    early_termination=0.999))]
+#[allow(clippy::too_many_arguments)]
+fn render_volume<'py>(
+    py: Python<'py>,
+    data: PyReadonlyArray3<'py, f32>,
+    spacing: (f64, f64, f64),
+    tf: PyReadonlyArray2<'py, f32>,
+    method: &str,
+    planes: i64,
+    tile: i64,
+    offsets: &str,
+    seed: u64,
+    size: (i64, i64),
+    view: (f64, f64, f64),
+    up: Option<(f64, f64, f64)>,
+    projection: &str,
+    bits8: bool,
+    early_termination: f32,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let tf = transfer_function(&tf)?;
+    let shape = data.shape().to_vec();
+    let dims = [shape[2], shape[1], shape[0]];
+    let slice = data
+        .as_slice()
+        .map_err(|_| PyValueError::new_err("the volume must be a C-contiguous float32 array"))?;
+    let vol = VolumeView::new(dims, [spacing.0, spacing.1, spacing.2], slice).map_err(to_py)?;
+    let o = RenderOptions {
+        method: method.parse().map_err(to_py)?,
+        planes: count("planes", planes, 1)?,
+        tile: count("tile", tile, 1)?,
+        offsets: offsets.parse::<DepthOffsets>().map_err(to_py)?,
+        seed,
+        size: [count("width", size.0, 1)?, count("height", size.1, 1)?],
+        view: [view.0, view.1, view.2],
+        up: up.map(|u| [u.0, u.1, u.2]),
+        projection: projection.parse::<Projection>().map_err(to_py)?,
+        compositing: if bits8 { Compositing::Bits8 } else { Compositing::Float },
+        early_termination,
+    };
+    let (w, h) = (o.size[0], o.size[1]);
+    let img = py.detach(|| volume::render(vol, &tf, &o)).map_err(to_py)?;
+    img.into_pyarray(py).reshape([h, w, 4])
+}
+
+/// A synthetic volume by name (`mlobb`, `phantom`) of side n: (nz, ny, nx) float32.
+#[pyfunction]
+fn synthetic_volume<'py>(py: Python<'py>, name: &str, n: i64) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let n = count("n", n, 2)?;
+    let v = match name {
+        "mlobb" | "marschner-lobb" => py.detach(|| volume::marschner_lobb(n)),
+        "phantom" => py.detach(|| volume::phantom(n)),
+        _ => return Err(PyValueError::new_err(format!("unknown synthetic volume '{name}'; known: mlobb, phantom"))),
+    }
+    .map_err(to_py)?;
+    let [nx, ny, nz] = v.dims();
+    v.data().to_vec().into_pyarray(py).reshape([nz, ny, nx])
+}
+
+/// Control points (n, 5) of a preset transfer function.
+#[pyfunction]
+fn tf_preset<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let tf = TransferFunction::preset(name).map_err(to_py)?;
+    array2(py, tf.points().iter().flatten().copied().collect(), 5)
+}
+
+/// Names of the preset transfer functions.
+#[pyfunction]
+fn tf_presets() -> Vec<&'static str> {
+    TransferFunction::PRESETS.to_vec()
+}
+
+/// Checks control points and evaluates the transfer function at `values`: (m, 4).
+#[pyfunction]
+fn tf_eval<'py>(
+    py: Python<'py>,
+    tf: PyReadonlyArray2<'py, f32>,
+    values: Vec<f32>,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let tf = transfer_function(&tf)?;
+    array2(py, values.iter().flat_map(|&v| tf.eval(v)).collect(), 4)
+}
+
+/// Depth offsets of the m × m pixel classes, row-major over the tile.
+#[pyfunction]
+#[pyo3(signature = (kind, tile, seed=0))]
+fn depth_offsets<'py>(py: Python<'py>, kind: &str, tile: i64, seed: u64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let kind: DepthOffsets = kind.parse().map_err(to_py)?;
+    let v = volume::depth_offsets(kind, count("tile", tile, 1)?, seed).map_err(to_py)?;
+    Ok(v.into_pyarray(py))
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(render_volume, m)?)?;
+    m.add_function(wrap_pyfunction!(synthetic_volume, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_preset, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_presets, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_eval, m)?)?;
+    m.add_function(wrap_pyfunction!(depth_offsets, m)?)?;
+    Ok(())
+}
