@@ -112,10 +112,10 @@ class Volume:
             raise UsageError(f"the window must be finite, got {lo}, {hi}")
         if window is not None and hi <= lo:
             raise UsageError(f"the window's high end must exceed its low end, got {lo}, {hi}")
-        scale = 1.0 / (hi - lo) if hi > lo else 0.0
+        span = np.float32(hi - lo if hi > lo else np.inf)
         out = np.empty(a.shape, np.float32)
         for k in range(a.shape[0]):  # slab by slab: no float64 copy of the whole volume
-            s = (a[k].astype(np.float32) - np.float32(lo)) * np.float32(scale)
+            s = (a[k].astype(np.float32) - np.float32(lo)) / span
             if bad:
                 s[~np.isfinite(s)] = 0.0
             np.clip(s, 0.0, 1.0, out=out[k])

@@ -16,6 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="example: gridweave figure 1 --out figs/",
     )
     p.add_argument("name", help="figure name")
+    p.add_argument("inputs", nargs="*", help="input files for figures that take them (figure 6: volumes)")
     p.add_argument("--out", default="out/figures", help="output folder")
     p.add_argument("--quick", action="store_true", help="smaller sizes")
     p.add_argument("--quiet", action="store_true", help="no progress")
@@ -24,7 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    res = figures.make(args.name, args.out, quick=args.quick, quiet=args.quiet)
+    extra = {"inputs": args.inputs} if args.inputs else {}
+    res = figures.make(args.name, args.out, quick=args.quick, quiet=args.quiet, **extra)
     if args.json:
         print(json.dumps(res))
     else:

@@ -10,11 +10,12 @@ from typing import Any
 from gridweave.errors import UsageError
 
 # figure name -> module (gridweave.figures.<module>)
-FIGURES: dict[str, str] = {"1": "fig1"}
+FIGURES: dict[str, str] = {"1": "fig1", "5": "fig5", "6": "fig6"}
 
 
-def make(name: str, out_dir: str | Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:
-    """Make figure ``name`` into ``out_dir``.
+def make(name: str, out_dir: str | Path, quick: bool = False, quiet: bool = True,
+         **kwargs: Any) -> dict[str, Any]:
+    """Make figure ``name`` into ``out_dir`` (``kwargs``, e.g. ``inputs``, go to figures that take them).
 
     Examples
     --------
@@ -28,4 +29,4 @@ def make(name: str, out_dir: str | Path, quick: bool = False, quiet: bool = True
     mod = importlib.import_module(f"gridweave.figures.{FIGURES[name]}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return mod.make(out, quick=quick, quiet=quiet)
+    return mod.make(out, quick=quick, quiet=quiet, **kwargs)
