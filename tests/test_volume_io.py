@@ -9,7 +9,7 @@ import nrrd
 import numpy as np
 import pytest
 
-from gridweave import volume as V
+from gridweave import volume as gv
 from gridweave.errors import FormatError, UsageError
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "volumes"
@@ -29,7 +29,7 @@ REAL = [
 @needs_data
 @pytest.mark.parametrize(("name", "dims", "dtype", "spacing", "vrange"), REAL)
 def test_real_volumes_load(name, dims, dtype, spacing, vrange):
-    v = V.load_volume(DATA / name)
+    v = gv.load_volume(DATA / name)
     assert v.dims == dims
     assert v.source_dtype == dtype
     assert v.spacing == pytest.approx(spacing)
@@ -47,7 +47,7 @@ def _roughness(a):
 
 @needs_data
 def test_cthead_byte_order_gives_a_ct_histogram_not_noise():
-    arr, sp, meta = V.load_nrrd(DATA / "CThead.nhdr")
+    arr, sp, meta = gv.load_nrrd(DATA / "CThead.nhdr")
     assert arr.dtype == np.uint16 and meta["endian"] == "big"
     # a CT histogram: 0..3272 (12-bit), air (near 0) is the largest class, soft tissue a peak
     assert arr.max() == 3272
@@ -87,10 +87,10 @@ def test_nrrd_variants_roundtrip(tmp_path, endian, encoding, detached):
     data = np.arange(4 * 3 * 5, dtype=np.uint16).reshape(4, 3, 5) * 1000
     p = _write_nrrd_by_hand(tmp_path / ("v.nhdr" if detached else "v.nrrd"), data, endian=endian,
                             encoding=encoding, detached=detached)
-    arr, sp, _ = V.load_nrrd(p)
+    arr, sp, _ = gv.load_nrrd(p)
     assert np.array_equal(arr, data)
     assert sp == (0.5, 1.0, 2.0)
-    v = V.load_volume(p)
+    v = gv.load_volume(p)
     assert v.dims == (5, 3, 4)
     assert np.allclose(v.data, data / data.max())
 
@@ -101,7 +101,7 @@ def test_nrrd_written_by_pynrrd(tmp_path):
     p = tmp_path / "p.nrrd"
     nrrd.write(str(p), data, {"encoding": "gzip", "endian": "big", "space directions": np.diag([0.7, 0.8, 2.5]),
                               "space": "left-posterior-superior"})
-    arr, sp, _ = V.load_nrrd(p)
+    arr, sp, _ = gv.load_nrrd(p)
     assert np.array_equal(arr, data.transpose(2, 1, 0))
     assert sp == pytest.approx((0.7, 0.8, 2.5))
 
@@ -112,34 +112,34 @@ def test_nrrd_errors(tmp_path):
     full = p.read_bytes()
     p.write_bytes(full[:-5])
     with pytest.raises(FormatError, match="truncated"):
-        V.load_volume(p)
+        gv.load_volume(p)
     p.write_bytes(full + b"\0\0")
     with pytest.raises(FormatError, match="disagree"):
-        V.load_volume(p)
+        gv.load_volume(p)
     g = _write_nrrd_by_hand(tmp_path / "g.nrrd", data, encoding="gzip")
     g.write_bytes(g.read_bytes()[:-12])
     with pytest.raises(FormatError):
-        V.load_volume(g)
+        gv.load_volume(g)
     u = tmp_path / "u.nrrd"
     u.write_bytes(full.replace(b"type: short", b"type: quaternion"))
     with pytest.raises(FormatError, match="unknown NRRD type"):
-        V.load_volume(u)
+        gv.load_volume(u)
     s = tmp_path / "s.nrrd"
     s.write_bytes(full.replace(b"sizes: 4 3 2", b"sizes: 4 3 3"))
     with pytest.raises(FormatError, match="truncated"):
-        V.load_volume(s)
+        gv.load_volume(s)
     e = tmp_path / "e.nrrd"
     e.write_bytes(full.replace(b"endian: little\n", b""))
     with pytest.raises(FormatError, match="endian"):
-        V.load_volume(e)
+        gv.load_volume(e)
     d = _write_nrrd_by_hand(tmp_path / "d.nhdr", data, detached=True)
     d.with_suffix(".raw").unlink()
     with pytest.raises(FormatError, match="does not exist"):
-        V.load_volume(d)
+        gv.load_volume(d)
     n = tmp_path / "n.nrrd"
     n.write_bytes(b"P5 not a nrrd\n")
     with pytest.raises(FormatError, match="not a NRRD"):
-        V.load_volume(n)
+        gv.load_volume(n)
 
 
 def test_nan_voxels_are_refused_or_zeroed(tmp_path):
@@ -147,8 +147,8 @@ def test_nan_voxels_are_refused_or_zeroed(tmp_path):
     data[1, 2, 3] = np.nan
     p = _write_nrrd_by_hand(tmp_path / "f.nrrd", data)
     with pytest.raises(FormatError, match="1 voxels are NaN"):
-        V.load_volume(p)
-    v = V.load_volume(p, nan="zero")
+        gv.load_volume(p)
+    v = gv.load_volume(p, nan="zero")
     assert v.data[1, 2, 3] == 0.0 and v.data.max() == 1.0
     assert v.value_range == (0.0, pytest.approx(2 * 22 / 23))
 
@@ -164,7 +164,7 @@ def test_nifti_written_by_nibabel(tmp_path, big, gz):
     img.header.set_zooms((0.9, 1.1, 3.0))
     p = tmp_path / ("a.nii.gz" if gz else "a.nii")
     nibabel.save(img, str(p))
-    arr, sp, meta = V.load_nifti(p)
+    arr, sp, meta = gv.load_nifti(p)
     assert np.array_equal(arr, data.transpose(2, 1, 0))
     assert sp == pytest.approx((0.9, 1.1, 3.0))
     assert meta["dtype"] == ("int16 big-endian" if big else "int16 little-endian")
@@ -176,53 +176,53 @@ def test_nifti_scaling_and_errors(tmp_path):
     img.header.set_slope_inter(2.0, -1.0)
     p = tmp_path / "s.nii"
     nibabel.save(img, str(p))
-    arr, _, _ = V.load_nifti(p)
+    arr, _, _ = gv.load_nifti(p)
     assert np.allclose(arr, np.asarray(nibabel.load(str(p)).dataobj).transpose(2, 1, 0) * 1.0)
     assert arr.max() == 2 * 11 - 1
     full = p.read_bytes()
     p.write_bytes(full[:-3])
     with pytest.raises(FormatError, match="truncated"):
-        V.load_volume(p)
+        gv.load_volume(p)
     p.write_bytes(b"\0" * 400)
     with pytest.raises(FormatError, match="NIfTI"):
-        V.load_volume(p)
+        gv.load_volume(p)
 
 
 def test_raw_and_numpy(tmp_path):
     data = np.arange(3 * 4 * 5, dtype=np.uint16).reshape(3, 4, 5)
     p = tmp_path / "v.raw"
     p.write_bytes(data.astype(">u2").tobytes())
-    v = V.load_volume(p, dims=(5, 4, 3), dtype="uint16", byte_order="big")
+    v = gv.load_volume(p, dims=(5, 4, 3), dtype="uint16", byte_order="big")
     assert np.allclose(v.data, data / data.max())
     with pytest.raises(FormatError, match="bytes of data"):
-        V.load_volume(p, dims=(5, 4, 4), dtype="uint16")
+        gv.load_volume(p, dims=(5, 4, 4), dtype="uint16")
     with pytest.raises(UsageError, match="needs dims"):
-        V.load_volume(p)
+        gv.load_volume(p)
     with pytest.raises(UsageError, match="unknown raw type"):
-        V.load_volume(p, dims=(5, 4, 3), dtype="complex64")
+        gv.load_volume(p, dims=(5, 4, 3), dtype="complex64")
     named = tmp_path / "thing_5x4x3_uint16.raw"
     named.write_bytes(data.astype("<u2").tobytes())
-    assert np.array_equal(V.load_volume(named).data, V.load_volume(p, dims=(5, 4, 3), dtype="uint16",
+    assert np.array_equal(gv.load_volume(named).data, gv.load_volume(p, dims=(5, 4, 3), dtype="uint16",
                                                                       byte_order="big").data)
     np.save(tmp_path / "a.npy", data)
     np.savez(tmp_path / "b.npz", vol=data, other=data)
-    assert V.load_volume(tmp_path / "a.npy").dims == (5, 4, 3)
-    assert V.load_volume(tmp_path / "b.npz", key="vol", window=(0, 30)).data.max() == 1.0
+    assert gv.load_volume(tmp_path / "a.npy").dims == (5, 4, 3)
+    assert gv.load_volume(tmp_path / "b.npz", key="vol", window=(0, 30)).data.max() == 1.0
     with pytest.raises(UsageError, match="key"):
-        V.load_volume(tmp_path / "b.npz")
+        gv.load_volume(tmp_path / "b.npz")
     np.save(tmp_path / "c.npy", np.zeros((3, 3)))
     with pytest.raises(FormatError, match="3-D"):
-        V.load_volume(tmp_path / "c.npy")
+        gv.load_volume(tmp_path / "c.npy")
 
 
 def test_window_and_builtins():
-    v = V.Volume.from_array(np.arange(8, dtype=np.int16).reshape(2, 2, 2) * 100, window=(100, 500))
+    v = gv.Volume.from_array(np.arange(8, dtype=np.int16).reshape(2, 2, 2) * 100, window=(100, 500))
     assert v.data.ravel().tolist() == pytest.approx([0, 0, 0.25, 0.5, 0.75, 1, 1, 1])
     with pytest.raises(UsageError):
-        V.Volume.from_array(np.zeros((2, 2, 2)), window=(5, 1))
-    assert V.load_volume("mlobb:21").dims == (21, 21, 21)
-    assert V.load_volume("phantom:32").tf == "phantom"
+        gv.Volume.from_array(np.zeros((2, 2, 2)), window=(5, 1))
+    assert gv.load_volume("mlobb:21").dims == (21, 21, 21)
+    assert gv.load_volume("phantom:32").tf == "phantom"
     with pytest.raises(UsageError):
-        V.load_volume("mlobb:1")
+        gv.load_volume("mlobb:1")
     with pytest.raises(FileNotFoundError):
-        V.load_volume("no-such-file.nrrd")
+        gv.load_volume("no-such-file.nrrd")

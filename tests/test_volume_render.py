@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import gridweave
-from gridweave import volume as V
+from gridweave import volume as gv
 from gridweave.errors import FormatError, UsageError
 from gridweave.metrics import compare
 
@@ -36,9 +36,9 @@ def test_render_volume_api():
 
 
 def test_opacity_correction_makes_a_homogeneous_block_independent_of_planes():
-    vol = V.Volume.from_array(np.ones((9, 9, 9), np.float32), window=(0, 1))
+    vol = gv.Volume.from_array(np.ones((9, 9, 9), np.float32), window=(0, 1))
     tf = np.array([[0, 1, 1, 1, 0.05]], np.float32)
-    alphas = [V.render_volume(vol, tf=tf, planes=p, method="slices", size=(16, 16), view=(0, 0, 1))[8, 8, 3]
+    alphas = [gv.render_volume(vol, tf=tf, planes=p, method="slices", size=(16, 16), view=(0, 0, 1))[8, 8, 3]
               for p in (3, 20, 200)]
     # exp(-sigma L) with sigma = -ln(0.95) per voxel and L = 8 voxels: 1 - 0.95^8
     assert np.allclose(alphas, 1 - 0.95**8, atol=1e-5)
@@ -46,33 +46,33 @@ def test_opacity_correction_makes_a_homogeneous_block_independent_of_planes():
 
 def test_render_errors(tmp_path):
     with pytest.raises(UsageError):
-        V.render_volume("mlobb", planes=0, size=(8, 8))
+        gv.render_volume("mlobb", planes=0, size=(8, 8))
     with pytest.raises(UsageError):
-        V.render_volume("mlobb", method="splat", size=(8, 8))
+        gv.render_volume("mlobb", method="splat", size=(8, 8))
     with pytest.raises(UsageError):
-        V.render_volume("mlobb", size=(0, 8))
+        gv.render_volume("mlobb", size=(0, 8))
     with pytest.raises(UsageError):
-        V.render_volume("mlobb", size=(8, 8), view=(0, 0, 0))
+        gv.render_volume("mlobb", size=(8, 8), view=(0, 0, 0))
     with pytest.raises(UsageError):
-        V.render_volume("mlobb", size=(8, 8), tile=0)
+        gv.render_volume("mlobb", size=(8, 8), tile=0)
     with pytest.raises(UsageError):
-        V.render_volume("mlobb", size=(8, 8), tf="no-such-preset")
+        gv.render_volume("mlobb", size=(8, 8), tf="no-such-preset")
     bad = tmp_path / "tf.txt"
     bad.write_text("0 1 1 1 0.5\n0.5 1 1\n")
     with pytest.raises(FormatError):
-        V.render_volume("mlobb", size=(8, 8), tf=bad)
+        gv.render_volume("mlobb", size=(8, 8), tf=bad)
     bad.write_text("0.5 1 1 1 0.5\n0.2 1 1 1 0.5\n")
     with pytest.raises(FormatError, match="increase"):
-        V.render_volume("mlobb", size=(8, 8), tf=bad)
+        gv.render_volume("mlobb", size=(8, 8), tf=bad)
     good = tmp_path / "tf2.txt"
     good.write_text("# value r g b alpha\n0 0 0 0 0\n0.5 1 0.5 0.2 0.3\n1 1 1 1 0\n")
-    assert V.render_volume("mlobb", size=(8, 8), tf=good, planes=10).shape == (8, 8, 4)
+    assert gv.render_volume("mlobb", size=(8, 8), tf=good, planes=10).shape == (8, 8, 4)
 
 
 def _orderings(vol, size, view, up=None, planes=60, reference_planes=2048):
-    ref = V.render_volume(vol, planes=reference_planes, method="slices", size=(size, size), view=view, up=up)
-    plain = compare(V.render_volume(vol, planes=planes, method="slices", size=(size, size), view=view, up=up), ref)
-    il = compare(V.render_volume(vol, planes=planes, method="interleaved", tile=2, size=(size, size), view=view,
+    ref = gv.render_volume(vol, planes=reference_planes, method="slices", size=(size, size), view=view, up=up)
+    plain = compare(gv.render_volume(vol, planes=planes, method="slices", size=(size, size), view=view, up=up), ref)
+    il = compare(gv.render_volume(vol, planes=planes, method="interleaved", tile=2, size=(size, size), view=view,
                                  up=up), ref)
     print(f"\n{vol.name} {view} {size}px P={planes}: plain visible_rmse {plain['visible_rmse']:.5f} "
           f"flip {plain['flip']:.5f} | interleaved {il['visible_rmse']:.5f} flip {il['flip']:.5f}")
@@ -83,7 +83,7 @@ def _orderings(vol, size, view, up=None, planes=60, reference_planes=2048):
 def test_interleaving_removes_wood_grain_on_marschner_lobb(view, size):
     # deterministic renders (fixed seed 0); the wood grain of plain slicing is a low-frequency
     # structure that survives the eye's low-pass, interleaving turns it into tile-frequency noise
-    plain, il = _orderings(V.load_volume("mlobb"), size, view)
+    plain, il = _orderings(gv.load_volume("mlobb"), size, view)
     assert il["visible_rmse"] < plain["visible_rmse"]
     assert il["flip"] < plain["flip"]
     # and the structure is gone: adjacent pixels' errors are no longer correlated
@@ -93,7 +93,7 @@ def test_interleaving_removes_wood_grain_on_marschner_lobb(view, size):
 @pytest.mark.skipif(not DATA.is_dir(), reason="../shared/data/volumes is absent")
 @pytest.mark.parametrize("view", [(0.0, -1.0, 0.0), (1.0, 0.0, 0.0)])
 def test_interleaving_removes_wood_grain_on_the_ct_head(view):
-    vol = V.load_volume(DATA / "CThead.nhdr")
+    vol = gv.load_volume(DATA / "CThead.nhdr")
     plain, il = _orderings(vol, 128, view, up=(0, 0, -1), reference_planes=1024)
     assert il["visible_rmse"] < plain["visible_rmse"]
     assert il["flip"] < plain["flip"]

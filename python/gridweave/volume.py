@@ -63,6 +63,24 @@ class Volume:
     window: tuple[float, float] = (0.0, 1.0)
     tf: str = "ct-skin-bone"
     meta: dict[str, Any] = field(default_factory=dict)
+    _ranges: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        # the values are read-only: the cached block ranges (empty-space skipping) describe them
+        self.data = np.ascontiguousarray(self.data, dtype=np.float32)
+        self.data.flags.writeable = False
+
+    def block_ranges(self) -> np.ndarray:
+        """(min, max) of each 8^3 block, computed once (for empty-space skipping).
+
+        Examples
+        --------
+        >>> builtin("mlobb", 17).block_ranges().shape
+        (8, 2)
+        """
+        if self._ranges is None:
+            self._ranges = _native.block_ranges(self.data)
+        return self._ranges
 
     @property
     def dims(self) -> tuple[int, int, int]:
@@ -667,7 +685,8 @@ def render_volume(volume: Volume | str | os.PathLike[str], tf: str | os.PathLike
     pts = transfer_function(vol.tf if tf is None else tf)
     data = np.ascontiguousarray(vol.data, dtype=np.float32)
     try:
-        return _native.render_volume(data, vol.spacing, pts, method=method, planes=int(planes), tile=int(tile),
+        return _native.render_volume(data, vol.spacing, pts, ranges=vol.block_ranges(), method=method,
+                                     planes=int(planes), tile=int(tile),
                                      offsets=offsets, seed=int(seed), size=(w, h), view=v, up=up,
                                      projection=projection, bits8=bool(bits8),
                                      early_termination=float(early_termination))

@@ -1,10 +1,13 @@
 //! Volume rendering: slicing, interleaved slicing and ray marching of a NumPy volume.
 use crate::{array2, count, to_py};
 use gridweave::volume::{
-    self, Compositing, DepthOffsets, Projection, RenderOptions, TransferFunction, VolumeView,
+    self, BlockRanges, Compositing, DepthOffsets, Projection, RenderOptions, TransferFunction,
+    VolumeView,
 };
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3,
-    PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -16,7 +19,11 @@ fn transfer_function(points: &PyReadonlyArray2<'_, f32>) -> PyResult<TransferFun
             a.shape()[1]
         )));
     }
-    let pts = a.rows().into_iter().map(|r| [r[0], r[1], r[2], r[3], r[4]]).collect();
+    let pts = a
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2], r[3], r[4]])
+        .collect();
     TransferFunction::new(pts).map_err(to_py)
 }
 
@@ -24,7 +31,7 @@ fn transfer_function(points: &PyReadonlyArray2<'_, f32>) -> PyResult<TransferFun
 #[pyfunction]
 #[pyo3(signature = (data, spacing, tf, method="interleaved", planes=60, tile=2, offsets="blue-noise", seed=0,
     size=(512, 512), view=(0.0, -1.0, 0.0), up=None, projection="orthographic", bits8=false,
-    early_termination=0.999))]
+    early_termination=0.999, ranges=None))]
 #[allow(clippy::too_many_arguments)]
 fn render_volume<'py>(
     py: Python<'py>,
@@ -42,14 +49,25 @@ fn render_volume<'py>(
     projection: &str,
     bits8: bool,
     early_termination: f32,
+    ranges: Option<PyReadonlyArray2<'py, f32>>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let tf = transfer_function(&tf)?;
-    let shape = data.shape().to_vec();
-    let dims = [shape[2], shape[1], shape[0]];
-    let slice = data
-        .as_slice()
-        .map_err(|_| PyValueError::new_err("the volume must be a C-contiguous float32 array"))?;
-    let vol = VolumeView::new(dims, [spacing.0, spacing.1, spacing.2], slice).map_err(to_py)?;
+    let vol = view_of(&data, (spacing.0, spacing.1, spacing.2))?;
+    let ranges = match ranges {
+        Some(r) => {
+            let v: Vec<(f32, f32)> = r
+                .as_array()
+                .rows()
+                .into_iter()
+                .map(|x| (x[0], x[1]))
+                .collect();
+            if r.shape()[1] != 2 {
+                return Err(PyValueError::new_err("block ranges are an (n, 2) array"));
+            }
+            BlockRanges::from_ranges(vol.dims(), v).map_err(to_py)?
+        }
+        None => py.detach(|| BlockRanges::new(&vol)),
+    };
     let o = RenderOptions {
         method: method.parse().map_err(to_py)?,
         planes: count("planes", planes, 1)?,
@@ -60,26 +78,67 @@ fn render_volume<'py>(
         view: [view.0, view.1, view.2],
         up: up.map(|u| [u.0, u.1, u.2]),
         projection: projection.parse::<Projection>().map_err(to_py)?,
-        compositing: if bits8 { Compositing::Bits8 } else { Compositing::Float },
+        compositing: if bits8 {
+            Compositing::Bits8
+        } else {
+            Compositing::Float
+        },
         early_termination,
     };
     let (w, h) = (o.size[0], o.size[1]);
-    let img = py.detach(|| volume::render(vol, &tf, &o)).map_err(to_py)?;
+    let img = py
+        .detach(|| volume::render_with(vol, &ranges, &tf, &o))
+        .map_err(to_py)?;
     img.into_pyarray(py).reshape([h, w, 4])
+}
+
+fn view_of<'a>(
+    data: &'a PyReadonlyArray3<'_, f32>,
+    spacing: (f64, f64, f64),
+) -> PyResult<VolumeView<'a>> {
+    let shape = data.shape().to_vec();
+    let dims = [shape[2], shape[1], shape[0]];
+    let slice = data
+        .as_slice()
+        .map_err(|_| PyValueError::new_err("the volume must be a C-contiguous float32 array"))?;
+    VolumeView::new(dims, [spacing.0, spacing.1, spacing.2], slice).map_err(to_py)
+}
+
+/// The (min, max) of each 8³ block of a (nz, ny, nx) float32 volume, for empty-space skipping.
+#[pyfunction]
+fn block_ranges<'py>(
+    py: Python<'py>,
+    data: PyReadonlyArray3<'py, f32>,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let vol = view_of(&data, (1.0, 1.0, 1.0))?;
+    let r = py.detach(|| BlockRanges::new(&vol));
+    array2(
+        py,
+        r.ranges().iter().flat_map(|&(a, b)| [a, b]).collect(),
+        2,
+    )
 }
 
 /// A synthetic volume by name (`mlobb`, `phantom`) of side n: (nz, ny, nx) float32.
 #[pyfunction]
-fn synthetic_volume<'py>(py: Python<'py>, name: &str, n: i64) -> PyResult<Bound<'py, PyArray3<f32>>> {
+fn synthetic_volume<'py>(
+    py: Python<'py>,
+    name: &str,
+    n: i64,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let n = count("n", n, 2)?;
     let v = match name {
         "mlobb" | "marschner-lobb" => py.detach(|| volume::marschner_lobb(n)),
         "phantom" => py.detach(|| volume::phantom(n)),
-        _ => return Err(PyValueError::new_err(format!("unknown synthetic volume '{name}'; known: mlobb, phantom"))),
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "unknown synthetic volume '{name}'; known: mlobb, phantom"
+            )))
+        }
     }
     .map_err(to_py)?;
     let [nx, ny, nz] = v.dims();
-    v.data().to_vec().into_pyarray(py).reshape([nz, ny, nx])
+    v.into_data().into_pyarray(py).reshape([nz, ny, nx])
 }
 
 /// Control points (n, 5) of a preset transfer function.
@@ -109,7 +168,12 @@ fn tf_eval<'py>(
 /// Depth offsets of the m × m pixel classes, row-major over the tile.
 #[pyfunction]
 #[pyo3(signature = (kind, tile, seed=0))]
-fn depth_offsets<'py>(py: Python<'py>, kind: &str, tile: i64, seed: u64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+fn depth_offsets<'py>(
+    py: Python<'py>,
+    kind: &str,
+    tile: i64,
+    seed: u64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let kind: DepthOffsets = kind.parse().map_err(to_py)?;
     let v = volume::depth_offsets(kind, count("tile", tile, 1)?, seed).map_err(to_py)?;
     Ok(v.into_pyarray(py))
@@ -117,6 +181,7 @@ fn depth_offsets<'py>(py: Python<'py>, kind: &str, tile: i64, seed: u64) -> PyRe
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render_volume, m)?)?;
+    m.add_function(wrap_pyfunction!(block_ranges, m)?)?;
     m.add_function(wrap_pyfunction!(synthetic_volume, m)?)?;
     m.add_function(wrap_pyfunction!(tf_preset, m)?)?;
     m.add_function(wrap_pyfunction!(tf_presets, m)?)?;

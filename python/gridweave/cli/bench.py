@@ -17,6 +17,8 @@ BENCHES: dict[str, tuple[str, str, str]] = {
                  "blue-noise and fpo generation against a SciPy Voronoi Lloyd loop"),
     "periodogram": ("gridweave.bench_suite", "periodogram_bench",
                     "matrix-product periodogram against a direct per-frequency loop"),
+    "volume": ("gridweave.bench_volume", "volume_bench",
+               "slicing time vs planes, interleaving overhead, vtkFixedPointVolumeRayCastMapper, peak RSS"),
 }
 
 

@@ -62,12 +62,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from gridweave import volume as V
+    from gridweave import volume as gv
     from gridweave.cli.progress import status
     from gridweave.files import atomic_path
     from gridweave.imageio import save_image
 
-    size = V.parse_size(args.size)
+    size = gv.parse_size(args.size)
     view = _triple(args.view, "--view")
     up = _triple(args.up, "--up") if args.up else None
     if args.planes < 1 or args.reference_planes < 1:
@@ -87,19 +87,19 @@ def run(args: argparse.Namespace) -> int:
     if out_ext not in ("png", "exr", "npy"):
         raise UsageError(f"{args.out}: unknown image format; use .png, .exr or .npy")
     status(f"loading {args.volume}", args.quiet)
-    vol = V.load_volume(args.volume, dims=dims, dtype=args.dtype, byte_order=args.byte_order,
+    vol = gv.load_volume(args.volume, dims=dims, dtype=args.dtype, byte_order=args.byte_order,
                         spacing=spacing, window=window, nan=args.nan)
     common: dict[str, Any] = dict(tf=args.tf, size=size, view=view, up=up, projection=args.projection,
                                   offsets=args.offsets, seed=args.seed)
     status(f"rendering {vol.dims[0]}x{vol.dims[1]}x{vol.dims[2]} with {args.planes} planes ({args.method})",
            args.quiet)
-    img = V.render_volume(vol, planes=args.planes, method=args.method, tile=args.tile, bits8=args.bits8, **common)
+    img = gv.render_volume(vol, planes=args.planes, method=args.method, tile=args.tile, bits8=args.bits8, **common)
     metrics = None
     if args.metrics:
         from gridweave.metrics import compare
 
         status(f"rendering the reference with {args.reference_planes} planes", args.quiet)
-        ref = V.render_volume(vol, planes=args.reference_planes, method="slices", **common)
+        ref = gv.render_volume(vol, planes=args.reference_planes, method="slices", **common)
         m = compare(img, ref)
         metrics = {k: m[k] for k in ("rmse", "psnr", "flip", "visible_rmse", "neighbor_corr")}
         metrics.update(volume=vol.name, method=args.method, planes=args.planes, tile=args.tile,

@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from gridweave import volume as V  # noqa: E402
+from gridweave import volume as gv  # noqa: E402
 from gridweave.cli.progress import track  # noqa: E402
 from gridweave.files import atomic_path  # noqa: E402
 from gridweave.imageio import linear_to_srgb  # noqa: E402
@@ -38,15 +38,15 @@ def make(out: Path, quick: bool = False, quiet: bool = True, volume: str = "mlob
     """Write ``fig5.png`` and ``fig5.json`` into ``out`` and return the numbers."""
     n = size or (128 if quick else 256)
     ref_p = reference_planes or (1024 if quick else 2048)
-    vol = V.load_volume(volume)
+    vol = gv.load_volume(volume)
     common: dict[str, Any] = dict(size=(n, n), view=VIEW)
-    ref = V.render_volume(vol, planes=ref_p, method="slices", **common)
+    ref = gv.render_volume(vol, planes=ref_p, method="slices", **common)
     res: dict[str, Any] = {"volume": vol.name, "size": [n, n], "view": list(VIEW), "tile": 2,
                            "reference_planes": ref_p, "float": {}, "bits8": {}}
     fig, axes = plt.subplots(2, 4, figsize=(12, 6.4))
     jobs = [(c, m, p) for c in ("float", "bits8") for m in ("slices", "interleaved") for p in PLANES]
     for comp, method, p in track(jobs, "figure 5", quiet):
-        img = V.render_volume(vol, planes=p, method=method, tile=2, bits8=comp == "bits8", **common)
+        img = gv.render_volume(vol, planes=p, method=method, tile=2, bits8=comp == "bits8", **common)
         m = compare(img, ref)
         res[comp].setdefault(method, {})[str(p)] = {k: float(m[k]) for k in KEYS}
         if comp == "float":

@@ -14,7 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from gridweave import volume as V  # noqa: E402
+from gridweave import volume as gv  # noqa: E402
 from gridweave.cli.progress import track  # noqa: E402
 from gridweave.files import atomic_path  # noqa: E402
 from gridweave.imageio import linear_to_srgb  # noqa: E402
@@ -37,15 +37,15 @@ def make(out: Path, quick: bool = False, quiet: bool = True, inputs: list[str] |
     res: dict[str, Any] = {"planes": planes, "size": [n, n], "tile": 2, "reference_planes": ref_p, "volumes": {}}
     fig, axes = plt.subplots(len(names), 2, figsize=(7, 3.6 * len(names)), squeeze=False)
     for row, name in enumerate(track(names, "figure 6", quiet)):
-        vol = V.load_volume(name)
+        vol = gv.load_volume(name)
         stem = Path(name).name.split(".")[0].split(":")[0]
         view, up = VIEWS.get(stem, ((0.0, -1.0, 0.0), None))
         common: dict[str, Any] = dict(size=(n, n), view=view, up=up)
-        ref = V.render_volume(vol, planes=ref_p, method="slices", **common)
+        ref = gv.render_volume(vol, planes=ref_p, method="slices", **common)
         entry: dict[str, Any] = {"dims": list(vol.dims), "spacing": list(vol.spacing), "tf": vol.tf,
                                  "view": list(view)}
         for col, method in enumerate(("slices", "interleaved")):
-            img = V.render_volume(vol, planes=planes, method=method, tile=2, **common)
+            img = gv.render_volume(vol, planes=planes, method=method, tile=2, **common)
             m = compare(img, ref)
             entry[method] = {k: float(m[k]) for k in KEYS}
             ax = axes[row, col]

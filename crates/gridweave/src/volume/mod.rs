@@ -15,16 +15,19 @@
 //! centre (i, j, k) lies at ((i − (nx − 1)/2)·sx, …). The volume occupies the box spanned by the
 //! voxel centres.
 use crate::error::{invalid, Error, Result};
+use rayon::prelude::*;
 
 mod camera;
+mod occupancy;
+pub use occupancy::BlockRanges;
 mod render;
 mod synth;
 mod tf;
 
 pub use camera::{Camera, Projection, Ray};
 pub use render::{
-    depth_offsets, render, volume_layout, Compositing, DepthOffsets, RayMarcher, RenderMethod,
-    RenderOptions, Slicer,
+    depth_offsets, render, render_with, volume_layout, Compositing, DepthOffsets, RayMarcher,
+    RenderMethod, RenderOptions, Slicer,
 };
 pub use synth::{marschner_lobb, phantom};
 pub use tf::{TransferFunction, LUT_SIZE};
@@ -82,7 +85,15 @@ fn check(dims: [usize; 3], spacing: [f64; 3], data: &[f32]) -> Result<()> {
             "voxel spacings must be positive numbers, got {s}"
         )));
     }
-    if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+    // a vectorizable scan in parallel chunks; the exact position only when something is wrong
+    let bad = data
+        .par_chunks(1 << 16)
+        .any(|c| c.iter().fold(false, |acc, v| acc | !v.is_finite()));
+    if let Some(i) = if bad {
+        data.iter().position(|v| !v.is_finite())
+    } else {
+        None
+    } {
         let (x, y, z) = (
             i % dims[0],
             (i / dims[0]) % dims[1],
@@ -126,6 +137,10 @@ impl Volume {
     /// The values, x fastest.
     pub fn data(&self) -> &[f32] {
         &self.data
+    }
+    /// The values, x fastest, without a copy.
+    pub fn into_data(self) -> Vec<f32> {
+        self.data
     }
 }
 
@@ -188,20 +203,41 @@ impl<'a> VolumeView<'a> {
     /// Trilinear interpolation; `u` is clamped into the box.
     #[inline(always)]
     pub(crate) fn trilinear(&self, u: [f32; 3]) -> f32 {
-        let [nx, ny, nz] = self.dims;
-        let fx = u[0].clamp(0.0, (nx - 1) as f32);
-        let fy = u[1].clamp(0.0, (ny - 1) as f32);
-        let fz = u[2].clamp(0.0, (nz - 1) as f32);
-        let ix = (fx as usize).min(nx - 2);
-        let iy = (fy as usize).min(ny - 2);
-        let iz = (fz as usize).min(nz - 2);
-        let (tx, ty, tz) = (fx - ix as f32, fy - iy as f32, fz - iz as f32);
-        let sxy = nx * ny;
-        let b = (iz * ny + iy) * nx + ix;
-        let d = self.data;
-        let (c000, c100, c010, c110) = (d[b], d[b + 1], d[b + nx], d[b + nx + 1]);
-        let b2 = b + sxy;
-        let (c001, c101, c011, c111) = (d[b2], d[b2 + 1], d[b2 + nx], d[b2 + nx + 1]);
+        let (c, t) = self.cell(u);
+        self.interpolate(c, t)
+    }
+
+    /// The trilinear cell of `u` (clamped into the box): its lowest voxel (each coordinate at
+    /// most n − 2) and the fractions inside it.
+    #[inline(always)]
+    pub(crate) fn cell(&self, u: [f32; 3]) -> ([usize; 3], [f32; 3]) {
+        let mut c = [0usize; 3];
+        let mut t = [0f32; 3];
+        for a in 0..3 {
+            let f = u[a].clamp(0.0, (self.dims[a] - 1) as f32);
+            // SAFETY: f is finite and in [0, n − 1], so its truncation fits a u32.
+            let i = (unsafe { f.to_int_unchecked::<u32>() } as usize).min(self.dims[a] - 2);
+            c[a] = i;
+            t[a] = f - i as f32;
+        }
+        (c, t)
+    }
+
+    /// Trilinear interpolation in cell `c` (from [`cell`](Self::cell)) at fractions `t`.
+    #[inline(always)]
+    pub(crate) fn interpolate(&self, c: [usize; 3], t: [f32; 3]) -> f32 {
+        let [nx, ny, _] = self.dims;
+        let b = (c[2] * ny + c[1]) * nx + c[0];
+        let b2 = b + nx * ny;
+        debug_assert!(b2 + nx + 1 < self.data.len());
+        let at = |i: usize| {
+            // SAFETY: c[a] ≤ n_a − 2 on every axis (see `cell`) and the view's length is
+            // nx·ny·nz (checked at construction), so i ≤ b2 + nx + 1 < len.
+            unsafe { *self.data.get_unchecked(i) }
+        };
+        let (c000, c100, c010, c110) = (at(b), at(b + 1), at(b + nx), at(b + nx + 1));
+        let (c001, c101, c011, c111) = (at(b2), at(b2 + 1), at(b2 + nx), at(b2 + nx + 1));
+        let [tx, ty, tz] = t;
         let c00 = c000 + tx * (c100 - c000);
         let c10 = c010 + tx * (c110 - c010);
         let c01 = c001 + tx * (c101 - c001);

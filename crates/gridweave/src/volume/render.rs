@@ -1,6 +1,7 @@
 //! Emission–absorption renderers (texture-based slicing and ray marching) as grid renderers,
 //! the interleaved depth-offset layout, and the one-call [`render`].
 use super::camera::{Camera, Projection, Ray};
+use super::occupancy::{BlockRanges, Occupancy};
 use super::tf::{lut_index, TransferFunction};
 use super::VolumeView;
 use crate::error::{invalid, Error, Result};
@@ -156,6 +157,23 @@ pub fn volume_layout(m: usize, offsets: &[f64], size: [usize; 2]) -> Result<Layo
     Layout::new(pattern, Tile::square(m as f64)?, size)
 }
 
+/// Depth interval where the ray a + z·b is inside the box [lo, hi]; `None` if it misses.
+fn slab(a: [f64; 3], b: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> Option<(f64, f64)> {
+    let (mut z0, mut z1) = (f64::NEG_INFINITY, f64::INFINITY);
+    for ax in 0..3 {
+        if b[ax].abs() < 1e-300 {
+            if a[ax] < lo[ax] || a[ax] > hi[ax] {
+                return None;
+            }
+        } else {
+            let (t0, t1) = ((lo[ax] - a[ax]) / b[ax], (hi[ax] - a[ax]) / b[ax]);
+            z0 = z0.max(t0.min(t1));
+            z1 = z1.min(t0.max(t1));
+        }
+    }
+    (z0 <= z1).then_some((z0, z1))
+}
+
 /// Ray geometry shared by both renderers: the camera, the depth range of the planes and the
 /// ray in voxel-index coordinates.
 struct Geometry<'a> {
@@ -165,12 +183,17 @@ struct Geometry<'a> {
     /// Depth between planes.
     delta: f64,
     planes: usize,
+    /// Index-space box of the blocks that can be visible: samples outside are transparent.
+    clip: Option<([f64; 3], [f64; 3])>,
 }
 
-/// A ray in voxel-index space, clipped to the box: index(z) = a + z·b for z in [z0, z1].
+/// A ray in voxel-index space: index(z) = a + z·b; it enters the box at z0 and leaves at z1,
+/// and can only meet visible blocks for z in [c0, c1].
 struct IndexRay {
     a: [f64; 3],
     b: [f64; 3],
+    c0: f64,
+    c1: f64,
     z0: f64,
     z1: f64,
     /// World length per unit of depth.
@@ -191,6 +214,7 @@ impl<'a> Geometry<'a> {
             near,
             delta: (far - near) / planes as f64,
             planes,
+            clip: Some(([0.0; 3], vol.dims().map(|n| (n - 1) as f64))),
         })
     }
 
@@ -201,24 +225,20 @@ impl<'a> Geometry<'a> {
         let a = self.vol.to_index(origin);
         let s = self.vol.spacing();
         let b = [dir[0] / s[0], dir[1] / s[1], dir[2] / s[2]];
-        let (mut z0, mut z1) = (f64::NEG_INFINITY, f64::INFINITY);
-        for ax in 0..3 {
-            let hi = (self.vol.dims()[ax] - 1) as f64;
-            if b[ax].abs() < 1e-300 {
-                if a[ax] < 0.0 || a[ax] > hi {
-                    return None;
-                }
-            } else {
-                let (t0, t1) = ((0.0 - a[ax]) / b[ax], (hi - a[ax]) / b[ax]);
-                z0 = z0.max(t0.min(t1));
-                z1 = z1.min(t0.max(t1));
-            }
-        }
-        if z0 > z1 {
-            return None;
-        }
+        let (clo, chi) = self.clip?;
+        let hi = self.vol.dims().map(|n| (n - 1) as f64);
+        let (z0, z1) = slab(a, b, [0.0; 3], hi)?;
+        let (c0, c1) = slab(a, b, clo, chi)?;
         let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
-        Some(IndexRay { a, b, z0, z1, len })
+        Some(IndexRay {
+            a,
+            b,
+            c0: c0.max(z0),
+            c1: c1.min(z1),
+            z0,
+            z1,
+            len,
+        })
     }
 
     /// Renders each sample of the grid with `f(ray, depth offset) -> rgba`, rows in parallel.
@@ -278,6 +298,7 @@ pub struct Slicer<'a> {
     ext: Vec<[f32; 4]>,
     reference: f64,
     compositing: Compositing,
+    occ: Occupancy,
 }
 
 impl<'a> Slicer<'a> {
@@ -289,18 +310,46 @@ impl<'a> Slicer<'a> {
         planes: usize,
         compositing: Compositing,
     ) -> Result<Self> {
+        Self::with_ranges(
+            vol,
+            &BlockRanges::new(&vol),
+            tf,
+            camera,
+            planes,
+            compositing,
+        )
+    }
+
+    /// As [`Slicer::new`] with the volume's block ranges computed earlier.
+    pub fn with_ranges(
+        vol: VolumeView<'a>,
+        ranges: &BlockRanges,
+        tf: &TransferFunction,
+        camera: Camera,
+        planes: usize,
+        compositing: Compositing,
+    ) -> Result<Self> {
+        check_ranges(&vol, ranges)?;
         let geo = Geometry::new(vol, camera, planes)?;
         let reference = vol.min_spacing();
         let (lut, ext) = match geo.camera.projection() {
             Projection::Orthographic => (tf.lut(geo.delta / reference), Vec::new()),
             Projection::Perspective { .. } => (Vec::new(), tf.extinction_lut()),
         };
+        let occ = if lut.is_empty() {
+            ranges.occupancy(|i| ext[i][3])
+        } else {
+            ranges.occupancy(|i| lut[i][3])
+        };
+        let mut geo = geo;
+        geo.clip = occ.visible_box(vol.dims());
         Ok(Slicer {
             geo,
             lut,
             ext,
             reference,
             compositing,
+            occ,
         })
     }
     /// Depth between planes, world units.
@@ -312,8 +361,8 @@ impl<'a> Slicer<'a> {
         let g = &self.geo;
         let d = g.delta;
         // planes k with near + (k + δ)Δ in [z0, z1]
-        let k_lo = ((r.z0 - g.near) / d - offset).ceil().max(0.0);
-        let k_hi = ((r.z1 - g.near) / d - offset)
+        let k_lo = ((r.c0 - g.near) / d - offset).ceil().max(0.0);
+        let k_hi = ((r.c1 - g.near) / d - offset)
             .floor()
             .min(g.planes as f64 - 1.0);
         if k_hi < k_lo {
@@ -326,11 +375,21 @@ impl<'a> Slicer<'a> {
         let mut acc = [0.0f32; 4];
         let ratio = (d * r.len / self.reference) as f32;
         let perspective = self.lut.is_empty();
-        for k in (k_lo..=k_hi).rev() {
+        // one step back to front, in voxel-index units
+        let du = [0, 1, 2].map(|i| -b[i] * d as f32);
+        let mut k = k_hi as isize;
+        while k >= k_lo as isize {
             let z = (z_base + k as f64 * d) as f32;
-            let v = g
-                .vol
-                .trilinear([a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]]);
+            let u = [a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]];
+            let (cell, frac) = g.vol.cell(u);
+            if !self.occ.visible_cell(cell) {
+                // opacity 0 (and colour 0) here and over the rest of the block: the composite
+                // would not change
+                k -= 1 + self.occ.steps_in_block(u, du, cell) as isize;
+                continue;
+            }
+            k -= 1;
+            let v = g.vol.interpolate(cell, frac);
             let s = if perspective {
                 let e = self.ext[lut_index(v)];
                 let al = 1.0 - (-e[3] * ratio).exp();
@@ -366,6 +425,7 @@ pub struct RayMarcher<'a> {
     step: f64,
     stop: f32,
     compositing: Compositing,
+    occ: Occupancy,
 }
 
 impl<'a> RayMarcher<'a> {
@@ -379,6 +439,30 @@ impl<'a> RayMarcher<'a> {
         early_termination: f32,
         compositing: Compositing,
     ) -> Result<Self> {
+        let ranges = BlockRanges::new(&vol);
+        Self::with_ranges(
+            vol,
+            &ranges,
+            tf,
+            camera,
+            planes,
+            early_termination,
+            compositing,
+        )
+    }
+
+    /// As [`RayMarcher::new`] with the volume's block ranges computed earlier.
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_ranges(
+        vol: VolumeView<'a>,
+        ranges: &BlockRanges,
+        tf: &TransferFunction,
+        camera: Camera,
+        planes: usize,
+        early_termination: f32,
+        compositing: Compositing,
+    ) -> Result<Self> {
+        check_ranges(&vol, ranges)?;
         if !(early_termination > 0.0 && early_termination <= 1.0) {
             return Err(invalid(format!(
                 "early termination must lie in (0, 1], got {early_termination}"
@@ -387,12 +471,16 @@ impl<'a> RayMarcher<'a> {
         let geo = Geometry::new(vol, camera, planes)?;
         let step = geo.delta;
         let lut = tf.lut(step / vol.min_spacing());
+        let occ = ranges.occupancy(|i| lut[i][3]);
+        let mut geo = geo;
+        geo.clip = occ.visible_box(vol.dims());
         Ok(RayMarcher {
             geo,
             lut,
             step,
             stop: early_termination,
             compositing,
+            occ,
         })
     }
     /// Distance between samples along a ray, world units.
@@ -402,20 +490,28 @@ impl<'a> RayMarcher<'a> {
 
     fn march(&self, r: &IndexRay, offset: f64) -> [f32; 4] {
         let dz = self.step / r.len;
-        let n = ((r.z1 - r.z0) / dz - offset).floor();
-        if n < 0.0 {
+        // samples z0 + (k + δ)·dz from the box entry, kept where they can meet visible blocks
+        let k0 = ((r.c0 - r.z0) / dz - offset).ceil().max(0.0);
+        let k1 = ((r.c1.min(r.z1) - r.z0) / dz - offset).floor();
+        if k1 < k0 {
             return [0.0; 4];
         }
         let z0 = r.z0 + offset * dz;
         let a = r.a.map(|v| v as f32);
         let b = r.b.map(|v| v as f32);
         let mut acc = [0.0f32; 4];
-        for k in 0..=(n as usize) {
+        let du = [0, 1, 2].map(|i| b[i] * dz as f32);
+        let (mut k, k1) = (k0 as usize, k1 as usize);
+        while k <= k1 {
             let z = (z0 + k as f64 * dz) as f32;
-            let v = self
-                .geo
-                .vol
-                .trilinear([a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]]);
+            let u = [a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]];
+            let (cell, frac) = self.geo.vol.cell(u);
+            if !self.occ.visible_cell(cell) {
+                k += 1 + self.occ.steps_in_block(u, du, cell);
+                continue;
+            }
+            k += 1;
+            let v = self.geo.vol.interpolate(cell, frac);
             let s = self.lut[lut_index(v)];
             let t = 1.0 - acc[3];
             for c in 0..4 {
@@ -508,9 +604,30 @@ impl Default for RenderOptions {
     }
 }
 
+fn check_ranges(vol: &VolumeView<'_>, ranges: &BlockRanges) -> Result<()> {
+    if ranges.fits(vol.dims()) {
+        Ok(())
+    } else {
+        Err(invalid(
+            "the block ranges were computed for a volume of another size",
+        ))
+    }
+}
+
 /// Renders a volume: returns H × W × 4 premultiplied linear RGBA (over black), streamed grid
 /// by grid through the interleaver (one pass, whatever P).
 pub fn render(vol: VolumeView<'_>, tf: &TransferFunction, o: &RenderOptions) -> Result<Vec<f32>> {
+    render_with(vol, &BlockRanges::new(&vol), tf, o)
+}
+
+/// As [`render`], with the volume's [`BlockRanges`] computed earlier (they must describe
+/// this volume's values: ranges of other data make empty-space skipping hide samples).
+pub fn render_with(
+    vol: VolumeView<'_>,
+    ranges: &BlockRanges,
+    tf: &TransferFunction,
+    o: &RenderOptions,
+) -> Result<Vec<f32>> {
     let camera = Camera::new(o.view, o.up, o.projection, o.size, vol.radius())?;
     let (m, kind) = match o.method {
         RenderMethod::Slices => (1, DepthOffsets::Zero),
@@ -521,12 +638,13 @@ pub fn render(vol: VolumeView<'_>, tf: &TransferFunction, o: &RenderOptions) -> 
     let layout = volume_layout(m, &offsets, o.size)?;
     match o.method {
         RenderMethod::Slices | RenderMethod::Interleaved => {
-            let s = Slicer::new(vol, tf, camera, o.planes, o.compositing)?;
+            let s = Slicer::with_ranges(vol, ranges, tf, camera, o.planes, o.compositing)?;
             render_grids(&layout, &s, Filter::Box)
         }
         RenderMethod::RayMarch => {
-            let r = RayMarcher::new(
+            let r = RayMarcher::with_ranges(
                 vol,
+                ranges,
                 tf,
                 camera,
                 o.planes,

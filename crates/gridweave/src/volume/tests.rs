@@ -329,3 +329,72 @@ fn synthetic_volumes() {
     assert_eq!(v.voxel(32, 1, 32), 0.0);
     assert!(marschner_lobb(1).is_err());
 }
+
+/// Empty-space skipping is exact: no sample with non-zero opacity lies in a block marked empty,
+/// and some blocks are empty (otherwise the test would not test anything).
+#[test]
+fn occupancy_never_hides_a_visible_sample() {
+    use super::occupancy::BlockRanges;
+    let vol = marschner_lobb(29).unwrap();
+    let view = vol.view();
+    let lut = TransferFunction::preset("mlobb").unwrap().lut(1.0);
+    let occ = BlockRanges::new(&view).occupancy(|i| lut[i][3]);
+    assert!(
+        occ.fraction() > 0.05 && occ.fraction() < 0.95,
+        "{}",
+        occ.fraction()
+    );
+    let mut hidden_empty = 0;
+    for i in 0..200_000u64 {
+        let u = [0, 1, 2].map(|a| (crate::rng::uniform(5, 1, i, a) * 28.0) as f32);
+        let v = view.sample_index(u).unwrap();
+        let visible = lut[super::tf::lut_index(v)][3] > 0.0;
+        if visible {
+            assert!(
+                occ.visible(u, &view),
+                "sample at {u:?} (value {v}) is visible but its block is marked empty"
+            );
+        } else if !occ.visible(u, &view) {
+            hidden_empty += 1;
+        }
+    }
+    assert!(hidden_empty > 1000);
+}
+
+/// Skipping empty blocks and clipping rays to the visible blocks change no pixel: the images
+/// equal those rendered with ranges that mark every block visible (no skipping at all).
+#[test]
+fn empty_space_skipping_is_exact() {
+    let vol = phantom(40).unwrap();
+    let v = vol.view();
+    let blocks = BlockRanges::block_dims(v.dims());
+    let all =
+        BlockRanges::from_ranges(v.dims(), vec![(0.0, 1.0); blocks.iter().product()]).unwrap();
+    let tf = TransferFunction::preset("phantom").unwrap();
+    for method in [
+        RenderMethod::Slices,
+        RenderMethod::Interleaved,
+        RenderMethod::RayMarch,
+    ] {
+        for proj in [
+            Projection::Orthographic,
+            Projection::Perspective { fov_deg: 35.0 },
+        ] {
+            for compositing in [Compositing::Float, Compositing::Bits8] {
+                let o = RenderOptions {
+                    view: [0.4, -1.0, 0.3],
+                    projection: proj,
+                    compositing,
+                    ..opts(method, 50, 40)
+                };
+                let fast = render(v, &tf, &o).unwrap();
+                let slow = render_with(v, &all, &tf, &o).unwrap();
+                assert_eq!(fast, slow, "{method:?} {proj:?} {compositing:?}");
+            }
+        }
+    }
+    // the phantom's air is skipped: the visible blocks are a strict subset
+    let lut = tf.lut(1.0);
+    assert!(BlockRanges::new(&v).occupancy(|i| lut[i][3]).fraction() < 0.9);
+    assert!(BlockRanges::from_ranges(v.dims(), vec![(0.0, 1.0); 3]).is_err());
+}

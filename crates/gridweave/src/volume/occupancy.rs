@@ -1,0 +1,182 @@
+//! Empty-space skipping: which blocks of the volume can give a sample any opacity under a
+//! transfer function. Skipping the others changes nothing: a sample of opacity 0 (and so of
+//! premultiplied colour 0) leaves the composite exactly as it was.
+use super::tf::lut_index;
+use super::VolumeView;
+use rayon::prelude::*;
+
+/// log2 of the block side in voxels.
+const SHIFT: usize = 3;
+const BLOCK: usize = 1 << SHIFT;
+
+/// Per-block value range of a volume (over the voxels a trilinear cell of the block touches):
+/// what empty-space skipping needs. Computing it reads the whole volume once; callers that render
+/// one volume many times keep it and pass it to [`render_with`](super::render_with).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BlockRanges {
+    blocks: [usize; 3],
+    range: Vec<(f32, f32)>,
+}
+
+impl BlockRanges {
+    /// Min and max of each block of 8³ cells, including the voxels on its far faces, so every
+    /// trilinear sample whose cell lies in the block is inside the block's range.
+    pub fn new(vol: &VolumeView<'_>) -> Self {
+        let [nx, ny, nz] = vol.dims();
+        let blocks = Self::block_dims(vol.dims());
+        let [bx_n, by_n, bz_n] = blocks;
+        // pass 1, one read of the data: per voxel row, the range of each x block
+        let mut rows = vec![(f32::INFINITY, f32::NEG_INFINITY); nz * ny * bx_n];
+        rows.par_chunks_mut(ny * bx_n)
+            .enumerate()
+            .for_each(|(z, out)| {
+                for y in 0..ny {
+                    let row = &vol.data[(z * ny + y) * nx..(z * ny + y + 1) * nx];
+                    for bx in 0..bx_n {
+                        let x0 = bx * BLOCK;
+                        let x1 = ((bx + 1) * BLOCK).min(nx - 1);
+                        let cells = &row[x0..=x1];
+                        let lo = cells.iter().fold(f32::INFINITY, |m, &v| m.min(v));
+                        let hi = cells.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v));
+                        out[y * bx_n + bx] = (lo, hi);
+                    }
+                }
+            });
+        // pass 2: combine the rows of each block (y and z ranges, far faces included)
+        let mut range = vec![(f32::INFINITY, f32::NEG_INFINITY); bx_n * by_n * bz_n];
+        range
+            .par_chunks_mut(bx_n * by_n)
+            .enumerate()
+            .for_each(|(bz, slab)| {
+                for z in bz * BLOCK..=((bz + 1) * BLOCK).min(nz - 1) {
+                    for by in 0..by_n {
+                        for y in by * BLOCK..=((by + 1) * BLOCK).min(ny - 1) {
+                            let src = &rows[(z * ny + y) * bx_n..(z * ny + y + 1) * bx_n];
+                            for (r, s) in slab[by * bx_n..(by + 1) * bx_n].iter_mut().zip(src) {
+                                r.0 = r.0.min(s.0);
+                                r.1 = r.1.max(s.1);
+                            }
+                        }
+                    }
+                }
+            });
+        BlockRanges { blocks, range }
+    }
+
+    /// Number of blocks along each axis for a volume of `dims` voxels.
+    pub fn block_dims(dims: [usize; 3]) -> [usize; 3] {
+        dims.map(|n| n.saturating_sub(1).div_ceil(BLOCK).max(1))
+    }
+    /// The (min, max) of each block, x fastest.
+    pub fn ranges(&self) -> &[(f32, f32)] {
+        &self.range
+    }
+    /// Ranges computed earlier for a volume of `dims` voxels (checked for their count).
+    pub fn from_ranges(dims: [usize; 3], range: Vec<(f32, f32)>) -> crate::Result<Self> {
+        let blocks = Self::block_dims(dims);
+        if range.len() != blocks[0] * blocks[1] * blocks[2]
+            || range
+                .iter()
+                .any(|r| r.0.partial_cmp(&r.1).is_none_or(|o| o.is_gt()))
+        {
+            return Err(crate::error::invalid(format!(
+                "block ranges of a {} × {} × {} volume need {} (min ≤ max) pairs, got {}",
+                dims[0],
+                dims[1],
+                dims[2],
+                blocks[0] * blocks[1] * blocks[2],
+                range.len()
+            )));
+        }
+        Ok(BlockRanges { blocks, range })
+    }
+    /// Whether these ranges were made for a volume of `dims` voxels.
+    pub(crate) fn fits(&self, dims: [usize; 3]) -> bool {
+        Self::block_dims(dims) == self.blocks
+    }
+
+    /// Which blocks can be visible given the opacity of each LUT entry (`alpha[i] > 0`).
+    pub(crate) fn occupancy(&self, alpha: impl Fn(usize) -> f32) -> Occupancy {
+        // prefix count of LUT entries with non-zero opacity
+        let n = super::tf::LUT_SIZE;
+        let mut prefix = vec![0u32; n + 1];
+        for i in 0..n {
+            prefix[i + 1] = prefix[i] + u32::from(alpha(i) > 0.0);
+        }
+        let visible = self
+            .range
+            .iter()
+            .map(|&(lo, hi)| {
+                let (a, b) = (lut_index(lo), lut_index(hi));
+                prefix[b + 1] > prefix[a]
+            })
+            .collect();
+        Occupancy {
+            blocks: self.blocks,
+            visible,
+        }
+    }
+}
+
+/// Visibility of each block under one transfer function.
+#[derive(Clone, Debug)]
+pub(crate) struct Occupancy {
+    blocks: [usize; 3],
+    visible: Vec<bool>,
+}
+
+impl Occupancy {
+    /// Whether a sample at voxel index `u` (inside the box) can have non-zero opacity.
+    #[cfg(test)]
+    pub(crate) fn visible(&self, u: [f32; 3], vol: &VolumeView<'_>) -> bool {
+        self.visible_cell(vol.cell(u).0)
+    }
+    /// Whether a sample in trilinear cell `c` can have non-zero opacity.
+    #[inline(always)]
+    pub(crate) fn visible_cell(&self, c: [usize; 3]) -> bool {
+        let b = [c[0] >> SHIFT, c[1] >> SHIFT, c[2] >> SHIFT];
+        self.visible[(b[2] * self.blocks[1] + b[1]) * self.blocks[0] + b[0]]
+    }
+    /// How many further steps `du` from `u` (in cell `c`) surely stay in the same block (with
+    /// a margin of 1/1000 voxel against rounding), so an empty block is crossed in one go.
+    #[inline]
+    pub(crate) fn steps_in_block(&self, u: [f32; 3], du: [f32; 3], c: [usize; 3]) -> usize {
+        const MARGIN: f32 = 1e-3;
+        let mut t = f32::INFINITY;
+        for a in 0..3 {
+            let lo = ((c[a] >> SHIFT) << SHIFT) as f32;
+            let ta = if du[a] > 0.0 {
+                (lo + BLOCK as f32 - MARGIN - u[a]) / du[a]
+            } else if du[a] < 0.0 {
+                (u[a] - lo - MARGIN) / -du[a]
+            } else {
+                f32::INFINITY
+            };
+            t = t.min(ta);
+        }
+        if t >= 1.0 {
+            (t.min(1e9)) as usize
+        } else {
+            0
+        }
+    }
+    /// The index-space box around every block that can be visible (`None`: nothing is).
+    pub(crate) fn visible_box(&self, dims: [usize; 3]) -> Option<([f64; 3], [f64; 3])> {
+        let [bx, by, _] = self.blocks;
+        let mut lo = [usize::MAX; 3];
+        let mut hi = [0usize; 3];
+        for (i, _) in self.visible.iter().enumerate().filter(|(_, v)| **v) {
+            let b = [i % bx, (i / bx) % by, i / (bx * by)];
+            for a in 0..3 {
+                lo[a] = lo[a].min(b[a] * BLOCK);
+                hi[a] = hi[a].max(((b[a] + 1) * BLOCK).min(dims[a] - 1));
+            }
+        }
+        (lo[0] != usize::MAX).then(|| (lo.map(|v| v as f64), hi.map(|v| v as f64)))
+    }
+    /// Fraction of blocks that can be visible.
+    #[cfg(test)]
+    pub(crate) fn fraction(&self) -> f64 {
+        self.visible.iter().filter(|v| **v).count() as f64 / self.visible.len() as f64
+    }
+}

@@ -1,0 +1,220 @@
+"""``gridweave bench volume``: volume rendering speed and memory, measured side by side in one run.
+
+1. Time against P for plain and interleaved slicing of CThead at 512 x 512 (the synthetic phantom
+   when ../shared/data/volumes is absent), and the interleaving overhead in equivalent planes:
+   (t_interleaved(P) - t_plain(P)) / (seconds per plane), seconds per plane from a least-squares
+   line through the plain timings.
+2. Against VTK's vtkFixedPointVolumeRayCastMapper (pip ``vtk``, a benchmark-only dependency) on
+   the same volume, image size and samples per ray (VTK's sample distance = our plane spacing).
+3. Peak resident memory of a 512 x 512 render of a 256^3 volume, in a fresh process, against 4x
+   the volume's size as float32.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gridweave import volume as gv
+
+DATA = Path("../shared/data/volumes")
+
+
+def _best(fs: dict[str, Any], repeat: int) -> dict[str, float]:
+    """Best wall time of each function, calling them in turn ``repeat`` times (so that a burst of
+    load on a shared machine hits all of them alike)."""
+    best = dict.fromkeys(fs, float("inf"))
+    for _ in range(repeat):
+        for k, f in fs.items():
+            t = time.perf_counter()
+            f()
+            best[k] = min(best[k], time.perf_counter() - t)
+    return best
+
+
+def _subject() -> tuple[gv.Volume, dict[str, Any]]:
+    ct = DATA / "CThead.nhdr"
+    if ct.exists():
+        return gv.load_volume(ct), {"view": (0.0, -1.0, 0.0), "up": (0.0, 0.0, -1.0)}
+    return gv.load_volume("phantom:256"), {"view": (0.0, -1.0, 0.5), "up": None}
+
+
+def planes_bench(vol: gv.Volume, cam: dict[str, Any], quick: bool) -> dict[str, Any]:
+    """Time against P, plain and interleaved, and the overhead in equivalent planes."""
+    size = (256, 256) if quick else (512, 512)
+    ps = (15, 30, 60) if quick else (30, 60, 120, 240)
+    repeat = 3 if quick else 7
+    rows = []
+    for p in ps:
+        b = _best({m: (lambda p=p, m=m: gv.render_volume(vol, planes=p, method=m, tile=2, size=size, **cam))
+                   for m in ("slices", "interleaved")}, repeat)
+        rows.append({"planes": p, "plain_s": b["slices"], "interleaved_s": b["interleaved"]})
+    slope, intercept = np.polyfit([r["planes"] for r in rows], [r["plain_s"] for r in rows], 1)
+    for r in rows:
+        r["overhead_planes"] = float((r["interleaved_s"] - r["plain_s"]) / slope)
+    return {"volume": vol.name, "size": list(size), "seconds_per_plane": float(slope),
+            "fixed_seconds": float(intercept), "rows": rows,
+            "mean_overhead_planes": float(np.mean([r["overhead_planes"] for r in rows]))}
+
+
+def _vtk_setup(vol: gv.Volume, tf: np.ndarray, cam: dict[str, Any], size: tuple[int, int],
+               planes: int) -> tuple[Any, Any, Any]:
+    """VTK's pipeline for the same picture: (render, grab the 8-bit RGB image, finalize)."""
+    import vtk
+    from vtk.util import numpy_support
+
+    nx, ny, nz = vol.dims
+    sp = vol.spacing
+    img = vtk.vtkImageData()
+    img.SetDimensions(nx, ny, nz)
+    img.SetSpacing(*sp)
+    img.SetOrigin(*[-(n - 1) / 2 * s for n, s in zip(vol.dims, sp, strict=True)])
+    arr = numpy_support.numpy_to_vtk(np.ascontiguousarray(vol.data).ravel(), deep=1, array_type=vtk.VTK_FLOAT)
+    img.GetPointData().SetScalars(arr)
+    ctf, otf = vtk.vtkColorTransferFunction(), vtk.vtkPiecewiseFunction()
+    for v, r, g, b, a in tf:
+        ctf.AddRGBPoint(float(v), float(r), float(g), float(b))
+        otf.AddPoint(float(v), float(a))
+    prop = vtk.vtkVolumeProperty()
+    prop.SetColor(ctf)
+    prop.SetScalarOpacity(otf)
+    prop.SetInterpolationTypeToLinear()
+    prop.ShadeOff()
+    prop.SetScalarOpacityUnitDistance(min(sp))  # our opacities are per smallest voxel spacing
+    half = np.array([(n - 1) / 2 * s for n, s in zip(vol.dims, sp, strict=True)])
+    view = np.asarray(cam["view"], float)
+    view /= np.linalg.norm(view)
+    depth = 2 * float(np.abs(view) @ half)
+    mapper = vtk.vtkFixedPointVolumeRayCastMapper()
+    mapper.SetInputData(img)
+    mapper.SetAutoAdjustSampleDistances(0)
+    mapper.SetLockSampleDistanceToInputSpacing(0)
+    mapper.SetSampleDistance(depth / planes)
+    mapper.SetInteractiveSampleDistance(depth / planes)
+    mapper.SetImageSampleDistance(1.0)
+    volume = vtk.vtkVolume()
+    volume.SetMapper(mapper)
+    volume.SetProperty(prop)
+    ren = vtk.vtkRenderer()
+    ren.AddVolume(volume)
+    ren.SetBackground(0, 0, 0)
+    win = vtk.vtkRenderWindow()
+    win.SetOffScreenRendering(1)
+    win.SetSize(*size)
+    win.AddRenderer(ren)
+    c = ren.GetActiveCamera()
+    c.ParallelProjectionOn()
+    c.SetFocalPoint(0, 0, 0)
+    radius = float(np.linalg.norm(half))
+    c.SetPosition(*(view * radius * 4))
+    up = cam.get("up") or (0.0, 0.0, 1.0)
+    c.SetViewUp(*up)
+    c.SetParallelScale(radius * size[1] / min(size))
+    ren.ResetCameraClippingRange()
+    win.Render()  # first render builds the mapper's tables
+
+    def render() -> None:
+        volume.Modified()
+        win.Render()
+
+    def grab() -> np.ndarray:
+        g = vtk.vtkWindowToImageFilter()
+        g.SetInput(win)
+        g.SetInputBufferTypeToRGB()
+        g.Update()
+        out = g.GetOutput()
+        pix = numpy_support.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(size[1], size[0], 3)[::-1]
+        return pix.astype(np.float32) / 255
+
+    return render, grab, win.Finalize
+
+
+def vtk_bench(vol: gv.Volume, cam: dict[str, Any], quick: bool) -> dict[str, Any]:
+    """gridweave's renderers against vtkFixedPointVolumeRayCastMapper at equal samples per ray."""
+    try:
+        import vtk  # noqa: F401
+    except ImportError:
+        return {"skipped": "pip install vtk to compare against vtkFixedPointVolumeRayCastMapper", "rows": []}
+    size = (256, 256) if quick else (512, 512)
+    repeat = 3 if quick else 7
+    tf = gv.transfer_function(vol.tf)
+    rows = []
+    for p in ((60,) if quick else (60, 240)):
+        vtk_render, vtk_grab, vtk_close = _vtk_setup(vol, tf, cam, size, p)
+        methods = ("raymarch", "slices", "interleaved")
+        fs = {m: (lambda p=p, m=m: gv.render_volume(vol, planes=p, method=m, tile=2, size=size, **cam))
+              for m in methods}
+        b = _best({"vtk": vtk_render, **fs}, repeat)
+        tv, vimg = b["vtk"], vtk_grab()
+        vtk_close()
+        row: dict[str, Any] = {"samples_per_ray": p, "vtk_s": tv}
+        for m in methods:
+            row[f"{m}_s"] = b[m]
+            row[f"vtk_over_{m}"] = tv / b[m]
+        # VTK's 8-bit framebuffer holds the composited colours as they are (no sRGB step)
+        img = gv.render_volume(vol, planes=p, method="raymarch", tile=1, size=size, **cam)
+        row["image_rmse_vs_vtk"] = float(np.sqrt(np.mean((np.clip(img[..., :3], 0, 1) - vimg) ** 2)))
+        rows.append(row)
+    return {"volume": vol.name, "size": list(size), "rows": rows}
+
+
+_RSS_CHILD = r"""
+import sys
+from gridweave import volume as gv
+
+def hwm():  # peak RSS of this process image (VmHWM; ru_maxrss would carry the parent's over exec)
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) * 1024
+    raise OSError("no VmHWM in /proc/self/status")
+
+base = hwm()
+n = int(sys.argv[1]); path = sys.argv[2]
+vol = gv.load_volume(path) if path != "-" else gv.load_volume(f"phantom:{n}")
+loaded = hwm()
+img = gv.render_volume(vol, planes=256, method="interleaved", tile=2, size=(512, 512), view=(0.3, -1, 0.4))
+print(base, loaded, hwm(), vol.nbytes_float32)
+"""
+
+
+def memory_bench(quick: bool) -> dict[str, Any]:
+    """Peak RSS of a fresh process that loads a 256^3 volume and renders it at 512 x 512."""
+    n = 128 if quick else 256
+    rows = []
+    with tempfile.TemporaryDirectory() as d:
+        raw = Path(d) / f"v_{n}x{n}x{n}_uint8.raw"
+        rng = np.random.default_rng(0)
+        (rng.integers(0, 256, size=n**3, dtype=np.uint8)).tofile(raw)
+        for label, path in (("built-in phantom", "-"), ("uint8 raw file", str(raw))):
+            r = subprocess.run([sys.executable, "-c", _RSS_CHILD, str(n), path], capture_output=True, text=True,
+                               check=True, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+            base, loaded, peak, vbytes = (int(v) for v in r.stdout.split())
+            rows.append({"source": label, "side": n, "volume_f32_MiB": vbytes / 2**20,
+                         "baseline_MiB": base / 2**20, "after_load_MiB": loaded / 2**20,
+                         "peak_MiB": peak / 2**20, "peak_over_volume": peak / vbytes,
+                         "peak_above_baseline_over_volume": (peak - base) / vbytes})
+    return {"rows": rows}
+
+
+def volume_bench(quick: bool = False) -> dict[str, Any]:
+    """Every volume benchmark; ``rows`` flattens them for the text report."""
+    vol, cam = _subject()
+    res = {"planes": planes_bench(vol, cam, quick), "vtk": vtk_bench(vol, cam, quick), "memory": memory_bench(quick)}
+    rows: list[dict[str, Any]] = []
+    for part in ("planes", "vtk", "memory"):
+        for r in res[part]["rows"]:
+            rows.append({"part": part, **r})
+    res["rows"] = rows
+    return res
+
+
+if __name__ == "__main__":
+    print(json.dumps(volume_bench(quick="--quick" in sys.argv), indent=2))
