@@ -62,9 +62,10 @@ def as_rgba(image: np.ndarray) -> np.ndarray:
     return a
 
 
-def _png_bytes(rgba: np.ndarray, bits: int) -> bytes:
+def _png_bytes(rgba: np.ndarray, bits: int, srgb: bool = True) -> bytes:
     h, w, _ = rgba.shape
-    enc = np.concatenate([linear_to_srgb(rgba[:, :, :3]), np.clip(rgba[:, :, 3:], 0, 1)], axis=2)
+    rgb = linear_to_srgb(rgba[:, :, :3]) if srgb else np.clip(rgba[:, :, :3], 0, 1)
+    enc = np.concatenate([rgb, np.clip(rgba[:, :, 3:], 0, 1)], axis=2)
     if bits == 8:
         data = np.rint(enc * 255).astype(">u1")
     else:
@@ -75,8 +76,8 @@ def _png_bytes(rgba: np.ndarray, bits: int) -> bytes:
         return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body) & 0xFFFFFFFF)
 
     ihdr = struct.pack(">IIBBBBB", w, h, bits, 6, 0, 0, 0)  # colour type 6: RGBA
-    srgb = b"\x00"  # sRGB chunk, perceptual intent
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"sRGB", srgb) + \
+    # an sRGB chunk (perceptual intent) marks colour images; data textures carry none
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + (chunk(b"sRGB", b"\x00") if srgb else b"") + \
         chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
 
 
@@ -94,6 +95,26 @@ def save_png(path: str | os.PathLike[str], image: np.ndarray, bits: int = 8) -> 
     if bits not in (8, 16):
         raise UsageError(f"PNG bit depth must be 8 or 16, got {bits}")
     data = _png_bytes(as_rgba(image), bits)
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+    return Path(path)
+
+
+def save_png_data(path: str | os.PathLike[str], values: np.ndarray, bits: int = 16) -> Path:
+    """Write values in [0, 1] as a PNG *data* texture: no sRGB transfer and no sRGB chunk, so
+    a texel reads back as ``round(v * (2**bits - 1))`` (sample tables, masks, lookup images).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, numpy as np
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "d.png"
+    >>> _ = save_png_data(f, np.full((1, 2, 4), 0.5, np.float32), bits=16)
+    >>> f.stat().st_size > 0
+    True
+    """
+    if bits not in (8, 16):
+        raise UsageError(f"PNG bit depth must be 8 or 16, got {bits}")
+    data = _png_bytes(as_rgba(values), bits, srgb=False)
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return Path(path)
