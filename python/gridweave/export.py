@@ -253,7 +253,7 @@ def _header(table: TileTable | DepthTable, comment: str) -> str:
     if isinstance(table, DepthTable):
         what = f"one depth offset in [0, 1) per pixel class of a {tx}x{ty}-pixel tile"
     else:
-        spp = ("%d" % table.max_spp) if table.equal_counts else f"{table.count.min()}..{table.max_spp}"
+        spp = str(table.max_spp) if table.equal_counts else f"{table.count.min()}..{table.max_spp}"
         what = (f"{len(table.offsets)} samples on a {tx}x{ty}-pixel tile, {spp} per pixel; "
                 "offsets in [0, 1)^2 from the pixel's top-left corner, y down")
     lines = [f"gridweave export: {table.source}" if table.source else "gridweave export",
@@ -533,7 +533,8 @@ def to_hardware_header(h: HardwareTable) -> str:
         poss = [f"{{{x}, {y}}}" for x, y in h.positions.reshape(-1, 2).tolist()]
         lines += ["/* D3D12 programmable sample positions (tier 2 for a 2x2 grid): sixteenths of a",
                   "   pixel from its centre, -8..7. Use:",
-                  f"   commandList1->SetSamplePositions({h.spp}, {gx * gy}, (D3D12_SAMPLE_POSITION*)gw_sample_positions); */",
+                  f"   commandList1->SetSamplePositions({h.spp}, {gx * gy},",
+                  "                                    (D3D12_SAMPLE_POSITION*)gw_sample_positions); */",
                   f"static const D3D12_SAMPLE_POSITION gw_sample_positions[{total}] = {{",
                   "    " + _rows(poss, 8) + "};",
                   f"#define GW_SAMPLES_PER_PIXEL {h.spp}", f"#define GW_NUM_PIXELS {gx * gy}"]

@@ -29,7 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--format", dest="fmt", default="glsl", choices=export.FORMATS, help="output format (default glsl)")
     p.add_argument("-n", type=int, default=None, help="basis samples (with a kind)")
     p.add_argument("--spp", type=int, default=None, help="samples per pixel (with a kind: n = spp*Tx*Ty; default 4)")
-    p.add_argument("-d", "--dims", type=int, default=None, help="pattern dimension (with a kind; default 2, 3 with --depth)")
+    p.add_argument("-d", "--dims", type=int, default=None,
+                   help="pattern dimension (with a kind; default 2, 3 with --depth)")
     p.add_argument("-s", "--seed", type=int, default=0, help="seed (default 0)")
     p.add_argument("--depth", action="store_true", help="export one depth offset per pixel class instead of positions")
     p.add_argument("-o", "--output", default=None, help="output file (default PATTERN-TXxTY.EXT)")

@@ -10,7 +10,7 @@ from typing import Any
 from gridweave.errors import UsageError
 
 # figure name -> module (gridweave.figures.<module>)
-FIGURES: dict[str, str] = {"1": "fig1"}
+FIGURES: dict[str, str] = {"1": "fig1", "3": "fig3"}
 
 
 def make(name: str, out_dir: str | Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:
