@@ -1,0 +1,88 @@
+"""Docs: every command's --help carries an example that the parser accepts, and the generated
+API reference covers every public function and class (found independently, by parsing the
+package's source with ``ast``) and every command."""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gridweave.cli import build_parser
+
+ROOT = Path(__file__).resolve().parents[1]
+PKG = ROOT / "python" / "gridweave"
+
+
+def _walk(parser: argparse.ArgumentParser, prefix: str = "gridweave"):
+    yield prefix, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _walk(sub, f"{prefix} {name}")
+
+
+COMMANDS = list(_walk(build_parser()))
+
+
+def test_there_are_subcommands():
+    names = {c for c, _ in COMMANDS}
+    assert {"gridweave export", "gridweave report", "gridweave demo", "gridweave convert"} <= names
+
+
+@pytest.mark.parametrize("command,parser", COMMANDS, ids=[c for c, _ in COMMANDS])
+def test_help_has_an_example_the_parser_accepts(command, parser):
+    lines = [ln.strip() for ln in parser.format_help().splitlines()]
+    examples = [ln[len("example:"):].strip() for ln in lines if ln.startswith("example:")]
+    assert examples, f"{command} --help has no 'example:' line"
+    for ex in examples:
+        steps = [s.strip() for s in ex.split("&&")]
+        assert any(s.startswith(command) for s in steps), f"{command}: example {ex!r} does not run {command}"
+        for step in steps:
+            if not step.startswith("gridweave "):
+                continue  # e.g. opening the page in a browser
+            try:
+                build_parser().parse_args(shlex.split(step)[1:])
+            except SystemExit as e:  # argparse rejected the example
+                pytest.fail(f"{command}: example step {step!r} does not parse ({e})")
+
+
+def _public_names() -> list[str]:
+    """module.name of every top-level public def/class, read from the source with ast."""
+    out = []
+    for f in sorted(PKG.rglob("*.py")):
+        rel = f.relative_to(PKG.parent).with_suffix("")
+        parts = list(rel.parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        mod = ".".join(parts)
+        command_module = mod.startswith("gridweave.cli.") and mod != "gridweave.cli.progress"
+        if any(p.startswith("_") for p in parts) or command_module:
+            continue
+        for node in ast.parse(f.read_text()).body:
+            if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and not node.name.startswith("_"):
+                out.append(f"{mod}.{node.name}")
+    return out
+
+
+def test_api_reference_covers_every_public_function_and_command(tmp_path):
+    out = tmp_path / "api.md"
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "gen_api_docs.py"), "-o", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    doc = out.read_text()
+    names = _public_names()
+    assert len(names) > 50
+    missing = [n for n in names if f"### {n}\n" not in doc]
+    assert missing == []
+    assert "(no docstring)" not in doc
+    for command, _ in COMMANDS:
+        assert f"### {command}\n" in doc
+    # the committed reference is there and of the same shape (regenerate it after changes)
+    committed = (ROOT / "docs" / "api.md").read_text()
+    assert committed.startswith("# gridweave API reference")
