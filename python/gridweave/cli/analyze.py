@@ -22,6 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("file", help="point file (.txt, .npy, .json)")
     p.add_argument("--json", action="store_true", help="print the measures as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("-r", "--resolution", type=int, default=None, help="periodogram size R (odd)")
     p.add_argument("--spectrum", help="save the periodogram picture (PNG)")
     p.add_argument("--radial", help="save the radial power and anisotropy (CSV)")
@@ -32,7 +33,9 @@ def run(args: argparse.Namespace) -> int:
     sets = pointio.read_points(args.file)
     n = len(sets[0])
     r = args.resolution or analysis.default_resolution(n)
-    per_set = [analysis.analyze(s, r) for s in sets]
+    from gridweave.cli.progress import track
+
+    per_set = [analysis.analyze(s, r) for s in track(sets, "analyzing sets", args.quiet or len(sets) == 1)]
     keys = ["n", "dims", "delta_min", "delta_avg", "nu_eff", "oscillations", "l2_star", "centered_l2"]
     summary = {k: per_set[0][k] if k in ("n", "dims") else float(np.mean([m[k] for m in per_set])) for k in keys}
     if len(sets) > 1:

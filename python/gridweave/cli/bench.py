@@ -27,6 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("what", choices=[*BENCHES, "all"])
     p.add_argument("--json", action="store_true")
     p.add_argument("--quick", action="store_true", help="smaller sizes")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
@@ -54,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
 
     out: dict[str, Any] = {"machine": machine()}
     names = list(BENCHES) if args.what == "all" else [args.what]
-    for name in track(names, "benchmarks", quiet=args.json):
+    for name in track(names, "benchmarks", quiet=args.json or args.quiet):
         module, func, _ = BENCHES[name]
         out[name] = getattr(importlib.import_module(module), func)(quick=args.quick)
     if args.json:

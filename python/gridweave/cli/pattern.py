@@ -20,7 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-s", "--seed", type=int, default=0, help="seed (default 0)")
     p.add_argument("--sets", type=int, default=1, help="number of point sets, seeds S, S+1, ...")
     p.add_argument("--no-randomize", action="store_true", help="textbook low-discrepancy sets")
-    p.add_argument("-o", "--output", required=True, help="output file (.txt, .npy, .json)")
+    p.add_argument("-o", "--output", required=True, help="output file (.txt, .npy, .json, .bin, .pspec, .f32)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
@@ -29,9 +30,11 @@ def run(args: argparse.Namespace) -> int:
 
     if args.sets < 1:
         raise UsageError(f"--sets must be at least 1, got {args.sets}")
+    from gridweave.cli.progress import track
+
     sets = [
         patterns.generate(args.kind, args.n, args.dims, args.seed + i, not args.no_randomize)
-        for i in range(args.sets)
+        for i in track(range(args.sets), f"{args.kind} sets", args.quiet or args.sets == 1, total=args.sets)
     ]
     pointio.write_points(args.output, sets if args.sets > 1 else sets[0])
     return 0

@@ -25,9 +25,12 @@ def track(items: Iterable[T], description: str, quiet: bool, total: int | None =
     if not enabled(quiet):
         yield from items
         return
+    from rich.console import Console
     from rich.progress import track as rich_track
 
-    yield from rich_track(items, description=description, total=total, transient=True)
+    # on stderr, the stream enabled() checked, so stdout (--json, data) stays clean
+    yield from rich_track(items, description=description, total=total, transient=True,
+                          console=Console(stderr=True))
 
 
 def status(message: str, quiet: bool) -> None:
