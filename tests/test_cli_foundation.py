@@ -107,3 +107,16 @@ def test_usage_errors_exit_2_and_write_nothing(tmp_path, args):
 def test_missing_file_exits_1():
     r = run("analyze", "/nonexistent/points.txt")
     assert r.returncode == 1 and "no such point file" in r.stderr
+
+
+def test_layout_window_analysis(tmp_path):
+    r = run("layout", "--pattern", "blue-noise", "-n", "16", "--tile", "2", "--size", "16x16", "--window", "16",
+            "--seeds", "3", "--json", "--spectrum", str(tmp_path / "w.png"), "--radial", str(tmp_path / "w.csv"))
+    assert r.returncode == 0, r.stderr
+    w = json.loads(r.stdout)["window"]
+    assert w["n"] == 16 * 16 * 4
+    # the tiled blue-noise window keeps the basis's spacing: far better than random points
+    assert w["delta_min"] > 0.5
+    assert (tmp_path / "w.png").exists() and (tmp_path / "w.csv").exists()
+    r = run("layout", "--size", "8x8", "--window", "9")
+    assert r.returncode == 2 and "window" in r.stderr

@@ -41,11 +41,7 @@ def run(args: argparse.Namespace) -> int:
         power = analysis.averaged_periodogram(sets, r)
         rad = analysis.radial(power)
         if args.radial:
-            with atomic_path(args.radial) as tmp:
-                rows = ["frequency,frequency_over_sqrt_n,power,anisotropy_db"]
-                for f, p, a in zip(rad.frequency, rad.power, rad.anisotropy_db, strict=True):
-                    rows.append(f"{f},{f / np.sqrt(n):.6g},{p:.6g},{a:.6g}")
-                tmp.write_text("\n".join(rows) + "\n")
+            write_radial(args.radial, rad, n)
         if args.spectrum:
             from gridweave.plots import save_spectrum
 
@@ -56,3 +52,12 @@ def run(args: argparse.Namespace) -> int:
         for k, v in summary.items():
             print(f"{k:>13}: {v:.6g}" if isinstance(v, float) else f"{k:>13}: {v}")
     return 0
+
+
+def write_radial(path: str, rad: analysis.Radial, n: int) -> None:
+    """The radial power and anisotropy as CSV, frequencies also in units of sqrt(N)."""
+    with atomic_path(path) as tmp:
+        rows = ["frequency,frequency_over_sqrt_n,power,anisotropy_db"]
+        for f, p, a in zip(rad.frequency, rad.power, rad.anisotropy_db, strict=True):
+            rows.append(f"{f},{f / np.sqrt(n):.6g},{p:.6g},{a:.6g}")
+        tmp.write_text("\n".join(rows) + "\n")

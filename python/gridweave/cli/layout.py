@@ -28,6 +28,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", help="draw the layout (PNG)")
     p.add_argument("--emphasize", type=int, default=0, help="the grid drawn in red")
     p.add_argument("--json", action="store_true", help="print grids and counts as JSON")
+    p.add_argument("--window", type=int, default=0,
+                   help="analyze the image-plane samples of the top-left KxK pixels on the torus")
+    p.add_argument("--seeds", type=int, default=1, help="with --window: average over this many seeds")
+    p.add_argument("--spectrum", help="with --window: save the (averaged) periodogram picture")
+    p.add_argument("--radial", help="with --window: save the radial power curve (CSV)")
     p.set_defaults(func=run)
 
 
@@ -51,6 +56,8 @@ def run(args: argparse.Namespace) -> int:
         "counts_max": int(counts.max()),
         "counts_mean": float(counts.mean()),
     }
+    if args.window:
+        info["window"] = _window_analysis(args, pts, lay)
     if args.plot:
         from gridweave.plots import save_layout
 
@@ -66,6 +73,45 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(f"{lay}: {info['samples']} samples, per pixel {info['counts_min']}..{info['counts_max']} "
               f"(mean {info['counts_mean']:.3f})")
+        if "window" in info:
+            for k, v in info["window"].items():
+                print(f"  window {k}: {v:.6g}" if isinstance(v, float) else f"  window {k}: {v}")
         if counts.min() != counts.max():
             print(f"unequal per-pixel counts: {np.bincount(counts.ravel()).tolist()} pixels with 0, 1, ... samples")
     return 0
+
+
+def _window_analysis(args: argparse.Namespace, pts: np.ndarray, lay: Layout) -> dict[str, float]:
+    """Measures of the window's samples, spectra averaged over --seeds basis patterns."""
+    from pathlib import Path
+
+    from gridweave import analysis, patterns
+    from gridweave.errors import UsageError
+
+    if args.seeds < 1:
+        raise UsageError(f"--seeds must be at least 1, got {args.seeds}")
+    from_file = Path(args.pattern).suffix.lower() in pointio.FORMATS
+    if from_file and args.seeds > 1:
+        raise UsageError("--seeds needs a pattern kind, not a point file")
+    layouts = [lay] + [
+        Layout(patterns.generate(args.pattern, args.n, args.dims, args.seed + s), lay.tile, lay.size)
+        for s in range(1, args.seeds)
+    ]
+    sets = [analysis.window_points(x, args.window) for x in layouts]
+    n = len(sets[0])
+    r = analysis.default_resolution(n)
+    per = [analysis.analyze(s, r) for s in sets]
+    out: dict[str, float] = {k: float(np.mean([m[k] for m in per])) for k in per[0] if k not in ("n", "dims")}
+    out["n"] = n
+    if args.spectrum or args.radial:
+        power = analysis.averaged_periodogram(sets, r)
+        rad = analysis.radial(power)
+        if args.spectrum:
+            from gridweave.plots import save_spectrum
+
+            save_spectrum(args.spectrum, power, rad, n, title=f"{args.window}x{args.window} px window")
+        if args.radial:
+            from gridweave.cli.analyze import write_radial
+
+            write_radial(args.radial, rad, n)
+    return out

@@ -25,6 +25,8 @@ CASES: dict[str, dict[str, Any]] = {
     "accumulation": {"method": "accumulation", "tile": 1.0, "label": "(a) accumulation buffer, 4 spp"},
     "interleaved": {"method": "interleaved", "tile": 2.0, "label": "(b) interleaved, 16-sample blue noise on 2x2"},
 }
+# Beyond the paper's figure: a larger tile, reported in the JSON only.
+EXTRA: dict[str, dict[str, Any]] = {"interleaved_4x4": {"method": "interleaved", "tile": 4.0}}
 
 
 def aliasing_potential(power: np.ndarray) -> float:
@@ -45,7 +47,7 @@ def aliasing_potential(power: np.ndarray) -> float:
 def make(out: Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:
     """Write ``fig1.png`` and ``fig1.json`` into ``out`` and return the numbers."""
     window = 16  # pixels on a side for the spectrum, a multiple of both tiles
-    seeds = range(4 if quick else 16)
+    seeds = range(8 if quick else 32)  # the peaks of one seed vary; average the periodograms
     r = analysis.default_resolution(4 * window * window)
     results: dict[str, Any] = {"window_pixels": window, "spp": 4, "resolution": r, "seeds": len(seeds)}
     fig, axes = plt.subplots(2, 2, figsize=(8, 8))
@@ -63,6 +65,12 @@ def make(out: Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:
         ap = aliasing_potential(power)
         draw_spectrum(axes[row, 1], power, f"periodogram, {window}x{window} px window: peak/mean = {ap:.1f}")
         results[name] = {"tile": case["tile"], "basis_samples": len(first.pattern), "aliasing_potential": ap}
+    for name, case in EXTRA.items():
+        sets = [analysis.window_points(Layout.for_method(case["method"], 4, tile=case["tile"], pattern="blue-noise",
+                                                         size=(window, window), seed=s), window) for s in seeds]
+        power = analysis.averaged_periodogram(sets, r)
+        results[name] = {"tile": case["tile"], "basis_samples": int(4 * case["tile"] ** 2),
+                         "aliasing_potential": aliasing_potential(power)}
     fig.tight_layout()
     with atomic_path(out / "fig1.png") as tmp:
         fig.savefig(tmp, dpi=110, format="png")
