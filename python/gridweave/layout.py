@@ -199,8 +199,11 @@ class Layout:
         return Grids(off, tile, sizes, extra)
 
     def samples(self) -> Samples:
-        """All samples with their pixels, grid by grid."""
-        return Samples(*self._n.samples())
+        """All samples with their pixels, grid by grid (refused beyond 2^26 samples)."""
+        try:
+            return Samples(*self._n.samples())
+        except ValueError as e:
+            raise UsageError(str(e)) from None
 
     def counts(self) -> np.ndarray:
         """Each pixel's sample count, (H, W) uint32."""

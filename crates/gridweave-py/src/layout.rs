@@ -109,6 +109,14 @@ impl PyLayout {
         Bound<'py, PyArray2<f64>>,
     )> {
         let d = self.inner.pattern().dims() - 2;
+        // Each listed sample costs about 48 bytes in the returned arrays.
+        const MAX_LISTED: u64 = 1 << 26;
+        if self.inner.sample_count() > MAX_LISTED {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "this layout has {} samples; listing more than {MAX_LISTED} is refused (use a smaller image or window)",
+                self.inner.sample_count()
+            )));
+        }
         let s = py.detach(|| self.inner.samples());
         let pos: Vec<f64> = s.iter().flat_map(|s| s.position).collect();
         let pix: Vec<i64> = s
