@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import re
 import shlex
 import subprocess
 import sys
@@ -86,3 +87,45 @@ def test_api_reference_covers_every_public_function_and_command(tmp_path):
     # the committed reference is there and of the same shape (regenerate it after changes)
     committed = (ROOT / "docs" / "api.md").read_text()
     assert committed.startswith("# gridweave API reference")
+
+
+def _tutorial_commands() -> list[str]:
+    text = (ROOT / "docs" / "tutorial.md").read_text()
+    cmds = []
+    for block in re.findall(r"```sh\n(.*?)```", text, re.S):
+        for line in block.replace("\\\n", " ").splitlines():
+            line = line.split("#", 1)[0].strip()
+            for step in line.split("&&"):
+                if step.strip().startswith("gridweave "):
+                    cmds.append(step.strip())
+    return cmds
+
+
+def test_tutorial_commands_parse():
+    cmds = _tutorial_commands()
+    known = {c.split()[1] for c, _ in COMMANDS if len(c.split()) == 2}
+    assert len(cmds) > 15
+    checked = 0
+    for cmd in cmds:
+        argv = shlex.split(cmd)[1:]
+        if argv[0] not in known:
+            continue  # a command of an issue not merged here yet (render, volume, info)
+        try:
+            build_parser().parse_args(argv)
+        except SystemExit as e:
+            pytest.fail(f"tutorial command {cmd!r} does not parse ({e})")
+        checked += 1
+    assert checked >= 12
+
+
+def test_tutorial_pictures_exist_or_await_their_figure():
+    from gridweave.figures import FIGURES
+
+    text = (ROOT / "docs" / "tutorial.md").read_text()
+    pics = re.findall(r"!\[[^\]]*\]\((img/[^)]+)\)", text)
+    assert len(pics) >= 8
+    for pic in pics:
+        m = re.fullmatch(r"img/fig(\w+)\.png", pic)
+        if m and m.group(1) not in FIGURES:
+            continue  # made by `scripts/tutorial_images.sh` once that figure is registered
+        assert (ROOT / "docs" / pic).exists(), f"docs/{pic} is missing: run scripts/tutorial_images.sh"

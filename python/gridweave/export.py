@@ -484,8 +484,8 @@ def hardware_table(table: TileTable, api: str) -> HardwareTable:
         raise UsageError(f"{api} takes a pixel grid of 1x1 or 2x2; the tile is {tx}x{ty}")
     if not table.equal_counts:
         raise UsageError(f"{api} needs the same sample count in every pixel; this tile has "
-                         f"{table.count.tolist()} (use a pattern stratified by pixel, e.g. jittered, "
-                         "or n = spp * pixels)")
+                         f"{table.count.tolist()} (use a pattern stratified by pixel: jittered, sobol or "
+                         "hammersley with n = spp * Tx * Ty)")
     spp = table.max_spp
     if spp not in (1, 2, 4, 8, 16):
         raise UsageError(f"{api} takes 1, 2, 4, 8 or 16 samples per pixel, got {spp}")

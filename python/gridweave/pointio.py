@@ -189,7 +189,7 @@ def read_pspec(path: str | os.PathLike[str], npoints: int | None = None) -> list
     --------
     >>> import tempfile, pathlib
     >>> f = pathlib.Path(tempfile.mkdtemp()) / "p.pspec"
-    >>> _ = f.write_text("0.1 0.2 0.3\n0.4\n#\n0.5 0.6 0.7 0.8\n")
+    >>> _ = f.write_text("0.1 0.2 0.3\\n0.4\\n#\\n0.5 0.6 0.7 0.8\\n")
     >>> [s.tolist() for s in read_pspec(f, npoints=2)]
     [[[0.1, 0.2], [0.3, 0.4]], [[0.5, 0.6], [0.7, 0.8]]]
     """
