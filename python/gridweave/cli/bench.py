@@ -17,6 +17,8 @@ BENCHES: dict[str, tuple[str, str, str]] = {
                  "blue-noise and fpo generation against a SciPy Voronoi Lloyd loop"),
     "periodogram": ("gridweave.bench_suite", "periodogram_bench",
                     "matrix-product periodogram against a direct per-frequency loop"),
+    "interchange": ("gridweave.bench_product", "interchange_bench", "point-set formats: utk .bin against text"),
+    "export": ("gridweave.bench_product", "export_bench", "tile export in every shader/texture format"),
 }
 
 
