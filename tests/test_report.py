@@ -110,22 +110,29 @@ def test_report_holds_every_figure_and_its_numbers(tmp_path, registry):
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (scripts/system-deps.sh)")
-def test_page_loads_in_headless_chromium(tmp_path, registry, monkeypatch):
-    md = tmp_path / "BENCHMARKS.md"
-    md.write_text("# Benchmarks\n\n## Issue 9 — example\n\n| case | seconds | ratio |\n| --- | ---: | ---: |\n"
-                  "| interleaved | 0.41 | 1.05x |\n| independent | 2.3 | 5.6x |\n")
-    monkeypatch.setattr(report, "BENCHMARKS_MD", md)
-    report.build(tmp_path / "r")
+def test_page_loads_in_headless_chromium(tmp_path, registry):
+    report.build(tmp_path / "r")  # with the project's own docs/BENCHMARKS.md
     got = _chromium_check(tmp_path / "r" / "index.html")
     assert got["images"] == len(list((tmp_path / "r").glob("fig-*/*.png"))) >= len(registry)
     assert got["loaded"] == got["images"]
-    assert got["tables"] >= 7 and got["with_numbers"] == got["tables"]
+    bench = len(report.benchmark_tables())
+    assert got["tables"] >= 3 + bench + len(registry) and got["with_numbers"] == got["tables"]
     assert got["sections"] == len(registry) + 2
     # the probe can fail: a broken picture is not counted as loaded
     bad = tmp_path / "r" / "broken.html"
     bad.write_text((tmp_path / "r" / "index.html").read_text().replace("base64,iVBOR", "base64,AAAA", 1))
     got = _chromium_check(bad)
     assert got["loaded"] == got["images"] - 1
+
+
+def test_benchmark_tables_are_shown(tmp_path, monkeypatch):
+    md = tmp_path / "BENCHMARKS.md"
+    md.write_text("# Benchmarks\n\n## Issue 9 — example\n\n| case | seconds | ratio |\n| --- | ---: | ---: |\n"
+                  "| interleaved | 0.41 | 1.05x |\n| independent | 2.3 | 5.6x |\n")
+    monkeypatch.setattr(report, "BENCHMARKS_MD", md)
+    report.build(tmp_path / "r", names=["3"])
+    page = (tmp_path / "r" / "index.html").read_text()
+    assert "<h3>Issue 9 — example</h3>" in page and "<td>independent</td><td>2.3</td><td>5.6x</td>" in page
 
 
 def test_failing_figure_is_shown_and_fails_the_command(tmp_path, monkeypatch, capsys):
