@@ -222,6 +222,19 @@ def test_depth_offsets_are_one_per_class_and_stratified():
     np.testing.assert_array_equal(export.depth_table(one_d, 2).offsets, one_d.reshape(2, 2))
 
 
+def test_depth_export_matches_the_volume_renderer(tmp_path):
+    from gridweave import _native
+
+    if not hasattr(_native, "depth_offsets"):
+        pytest.skip("the volume renderer (its depth_offsets) is not built in this tree")
+    for kind in ("blue-noise", "jittered", "regular"):
+        out = tmp_path / f"{kind}.json"
+        assert main(["export", kind, "--tile", "4", "--depth", "--seed", "3", "--format", "json",
+                     "-o", str(out), "--quiet"]) == 0
+        got = json.loads(out.read_text())["depth_offsets"]
+        assert got == np.asarray(_native.depth_offsets(kind, 4, 3)).tolist()
+
+
 def test_cli_export_writes_and_summarizes(tmp_path, capsys):
     out = tmp_path / "s.glsl"
     assert main(["export", "jittered", "--tile", "2", "--spp", "4", "--format", "glsl", "-o", str(out), "--json"]) == 0
@@ -244,7 +257,7 @@ def test_cli_export_writes_and_summarizes(tmp_path, capsys):
     (["jittered", "--tile", "2.5", "--format", "glsl"], "whole number"),
     (["jittered", "--tile", "4", "--format", "d3d12-sample-positions"], "1x1 or 2x2"),
     (["random", "--tile", "2", "--format", "vk-sample-locations"], "same sample count"),
-    (["blue-noise", "--tile", "4", "--depth", "--format", "glsl"], "one sample per pixel"),
+    (["random", "--tile", "4", "--depth", "--format", "glsl"], "one sample per pixel"),
     (["jittered", "--tile", "2", "--spp", "0", "--format", "glsl"], "at least 1"),
     (["jittered", "--tile", "2", "-n", "5", "--spp", "4", "--format", "glsl"], "disagree"),
     (["no-such-kind", "--tile", "2", "--format", "glsl"], "kind"),

@@ -235,6 +235,30 @@ def depth_table(pattern: np.ndarray, tile: float | tuple[float, float] | str, so
     return DepthTable((tx, ty), out, source)
 
 
+def volume_depth_table(kind: str, tile: tuple[int, int], seed: int = 0) -> DepthTable | None:
+    """The depth offsets the volume renderer itself uses for ``--offsets KIND`` on an m x m
+    tile (``gridweave._native.depth_offsets``), so an export matches ``gridweave volume``;
+    None where that renderer is not built in, the tile is not square or the kind is not one
+    of its offset kinds.
+
+    Examples
+    --------
+    >>> t = volume_depth_table("no-such-kind", (2, 2))
+    >>> t is None
+    True
+    """
+    from gridweave import _native
+
+    fn = getattr(_native, "depth_offsets", None)
+    if fn is None or tile[0] != tile[1]:
+        return None
+    try:
+        v = np.asarray(fn(kind, tile[0], seed), np.float64)
+    except ValueError:
+        return None
+    return DepthTable(tile, v.reshape(tile[1], tile[0]), f"{kind} depth offsets of the volume renderer, seed {seed}")
+
+
 # ---- number formatting --------------------------------------------------------------------
 
 def _f(v: float) -> str:
@@ -609,4 +633,4 @@ def default_output(pattern: str, fmt: str, tile: tuple[int, int], depth: bool = 
 
 __all__ = ["FORMATS", "DepthTable", "HardwareTable", "TileTable", "basis_pattern", "default_output",
            "depth_table", "export", "hardware_table", "tile_table", "to_dict", "to_glsl", "to_hlsl",
-           "to_wgsl", "texture", "whole_tile"]
+           "to_wgsl", "texture", "volume_depth_table", "whole_tile"]

@@ -41,12 +41,21 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     tile = export.whole_tile(args.tile)
+    if args.depth and args.n is None and args.spp is None and args.dims is None:
+        # the offsets `gridweave volume --offsets KIND --seed S` renders with, when built in
+        table = export.volume_depth_table(args.pattern, tile, args.seed)
+        if table is not None:
+            return _write(args, table, tile)
     dims = args.dims if args.dims is not None else (3 if args.depth else 2)
     n = args.n
     if args.depth and n is None and args.spp is None:
         n = tile[0] * tile[1]  # one sample per pixel class
     pts, source = export.basis_pattern(args.pattern, tile, n=n, spp=args.spp, dims=dims, seed=args.seed)
     table = export.depth_table(pts, tile, source) if args.depth else export.tile_table(pts, tile, source)
+    return _write(args, table, tile)
+
+
+def _write(args: argparse.Namespace, table: export.TileTable | export.DepthTable, tile: tuple[int, int]) -> int:
     out = args.output or export.default_output(args.pattern, args.fmt, tile, args.depth)
     summary = export.export(table, args.fmt, out)
     if args.json:
