@@ -250,9 +250,17 @@ def _data_uri(path: Path) -> str:
     return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
 
 
-def _table_html(header: list[str], rows: list[list[str]], cls: str = "num") -> str:
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows)
+def _inline_md(text: str) -> str:
+    """Escape a Markdown table cell, keeping its `code` and **bold** spans."""
+    t = html.escape(text)
+    t = re.sub(r"`([^`]+)`", r"<code>\1</code>", t)
+    return re.sub(r"\*\*([^*]+)\*\*", r"<b>\1</b>", t)
+
+
+def _table_html(header: list[str], rows: list[list[str]], cls: str = "num", markdown: bool = False) -> str:
+    cell = _inline_md if markdown else html.escape
+    head = "".join(f"<th>{cell(h)}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{cell(c)}</td>" for c in r) + "</tr>" for r in rows)
     return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
 
 
@@ -306,7 +314,7 @@ def render_html(results: list[FigureResult], bench: list[MarkdownTable], mach: d
             if t.section != last:
                 parts.append(f"<h3>{html.escape(t.section)}</h3>")
                 last = t.section
-            parts.append(_table_html(t.header, t.rows))
+            parts.append(_table_html(t.header, t.rows, markdown=True))
     else:
         parts.append('<p class="note">No benchmark records found (docs/BENCHMARKS.md); '
                      "run <code>gridweave bench all</code>.</p>")
