@@ -156,7 +156,7 @@ def nyquist_and_oscillations(rad: Radial, n: int) -> tuple[float, float]:
     >>> from gridweave.analysis import Radial, nyquist_and_oscillations
     >>> rad = Radial(np.arange(1, 9), np.array([0, 0, 0.05, 0.5, 1.2, 0.9, 1, 1.0]), None, None)
     >>> nyquist_and_oscillations(rad, 16)
-    (0.75, 0.0125)
+    (0.75, 0.06)
     """
     nu = rad.frequency / np.sqrt(n)
     above = np.nonzero(rad.power >= 0.1)[0]
@@ -196,8 +196,8 @@ def l2_star(points: np.ndarray) -> float:
     --------
     >>> import numpy as np
     >>> from gridweave.analysis import l2_star
-    >>> round(l2_star(np.array([[0.5, 0.5]])), 6)
-    0.190941
+    >>> round(l2_star(np.array([[0.5, 0.5]])), 6)  # sqrt(1/9 - (3/4)^2 / 2 + 1/4)
+    0.282597
     """
     return float(_native.l2_star(_check_points(points, 1)))
 

@@ -97,7 +97,7 @@ class Layout:
     >>> lay = Layout("blue-noise", tile=2, size=(8, 8), n=16, seed=3)
     >>> len(lay.grids), lay.grids.sizes[0].tolist()
     (16, [4, 4])
-    >>> lay.counts().sum() == lay.sample_count
+    >>> bool(lay.counts().sum() == lay.sample_count)
     True
     """
 

@@ -32,7 +32,7 @@ def gaussian_blur(x: np.ndarray, sigma: float = 1.0) -> np.ndarray:
     Examples
     --------
     >>> import numpy as np
-    >>> float(gaussian_blur(np.ones((5, 5))).mean())
+    >>> round(float(gaussian_blur(np.ones((5, 5))).mean()), 12)
     1.0
     """
     if sigma <= 0:

@@ -36,8 +36,8 @@ def aliasing_potential(power: np.ndarray) -> float:
     --------
     >>> import numpy as np
     >>> p = np.ones((5, 5)); p[0, 0] = 9.0
-    >>> round(aliasing_potential(p), 3)
-    2.6
+    >>> round(aliasing_potential(p), 3)  # 9 / (32 / 24)
+    6.75
     """
     c = (power.shape[0] - 1) // 2
     off = np.delete(power.ravel(), c * power.shape[0] + c)
