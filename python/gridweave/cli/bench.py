@@ -41,10 +41,19 @@ def timed(f: Callable[[], Any], repeat: int = 1) -> tuple[float, Any]:
 
 
 def machine() -> dict[str, Any]:
+    """The CPU model, core count and versions, for the benchmark record."""
     import os
 
-    return {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
-            "python": platform.python_version()}
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+            "numpy": np.__version__, "platform": platform.platform()}
 
 
 def run(args: argparse.Namespace) -> int:
