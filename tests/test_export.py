@@ -222,6 +222,14 @@ def test_depth_offsets_are_one_per_class_and_stratified():
     np.testing.assert_array_equal(export.depth_table(one_d, 2).offsets, one_d.reshape(2, 2))
 
 
+def test_cli_export_to_stdout(capsys, tmp_path):
+    assert main(["export", "jittered", "--tile", "2", "--spp", "4", "--format", "hlsl", "-o", "-"]) == 0
+    t = export.tile_table(patterns.generate("jittered", 16, seed=0), 2, "jittered, 16 samples, seed 0")
+    assert capsys.readouterr().out == export.to_hlsl(t)
+    assert main(["export", "jittered", "--tile", "2", "--format", "png", "-o", "-"]) == 2
+    assert "give an output file" in capsys.readouterr().err
+
+
 def test_depth_export_matches_the_volume_renderer(tmp_path):
     from gridweave import _native
 

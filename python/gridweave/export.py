@@ -575,9 +575,10 @@ def hardware_dict(h: HardwareTable) -> dict[str, Any]:
 # ---- one entry point ----------------------------------------------------------------------
 
 def export(
-    table: TileTable | DepthTable, fmt: str, path: str | os.PathLike[str]
+    table: TileTable | DepthTable, fmt: str, path: str | os.PathLike[str] | None
 ) -> dict[str, Any]:
-    """Write ``table`` in format ``fmt`` to ``path`` atomically; returns a summary.
+    """Write ``table`` in format ``fmt`` to ``path`` atomically; returns a summary with the
+    text under ``"text"`` when ``path`` is None (text formats only).
 
     Examples
     --------
@@ -587,11 +588,14 @@ def export(
     >>> f = pathlib.Path(tempfile.mkdtemp()) / "s.glsl"
     >>> export(t, "glsl", f)["samples"]
     16
+    >>> export(t, "wgsl", None)["text"].startswith("// gridweave export")
+    True
     """
     if fmt not in FORMATS:
         raise UsageError(f"unknown export format {fmt!r}; known: {', '.join(FORMATS)}")
-    p = Path(path)
-    summary: dict[str, Any] = {"format": fmt, "output": str(p), "tile": list(table.tile), "source": table.source}
+    p = None if path is None else Path(path)
+    summary: dict[str, Any] = {"format": fmt, "output": str(p) if p else "-", "tile": list(table.tile),
+                               "source": table.source}
     if isinstance(table, DepthTable):
         if fmt in HARDWARE_FORMATS:
             raise UsageError(f"{fmt} holds sample positions, not depth offsets; use glsl, hlsl, wgsl, "
@@ -599,23 +603,27 @@ def export(
         summary["depth_offsets"] = table.classes
     else:
         summary.update(samples=int(len(table.offsets)), spp_min=int(table.count.min()), spp_max=table.max_spp)
+    if fmt in ("png", "exr"):
+        if p is None:
+            raise UsageError(f"{fmt} is an image: give an output file (-o FILE.{fmt})")
+        (save_png if fmt == "png" else save_exr)(p, table)
+        return summary
     if fmt in HARDWARE_FORMATS:
         assert isinstance(table, TileTable)
         h = hardware_table(table, fmt)
-        text = json.dumps(hardware_dict(h), indent=1) if p.suffix.lower() == ".json" else to_hardware_header(h)
+        as_json = p is not None and p.suffix.lower() == ".json"
+        text = json.dumps(hardware_dict(h), indent=1) if as_json else to_hardware_header(h)
         summary["max_quantization_error_px"] = h.max_error
-        with atomic_path(p) as tmp:
-            tmp.write_text(text)
-        return summary
-    if fmt == "png":
-        save_png(p, table)
-    elif fmt == "exr":
-        save_exr(p, table)
+    elif fmt == "json":
+        text = json.dumps(to_dict(table), indent=1)
     else:
-        text = {"glsl": to_glsl, "hlsl": to_hlsl, "wgsl": to_wgsl}[fmt](table) if fmt != "json" \
-            else json.dumps(to_dict(table), indent=1)
-        with atomic_path(p) as tmp:
-            tmp.write_text(text)
+        text = {"glsl": to_glsl, "hlsl": to_hlsl, "wgsl": to_wgsl}[fmt](table)
+    if p is None:
+        summary["text"] = text
+        return summary
+    with atomic_path(p) as tmp:
+        tmp.write_text(text)
+        tmp.chmod(0o644)
     return summary
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from gridweave import export
 
@@ -33,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="pattern dimension (with a kind; default 2, 3 with --depth)")
     p.add_argument("-s", "--seed", type=int, default=0, help="seed (default 0)")
     p.add_argument("--depth", action="store_true", help="export one depth offset per pixel class instead of positions")
-    p.add_argument("-o", "--output", default=None, help="output file (default PATTERN-TXxTY.EXT)")
+    p.add_argument("-o", "--output", default=None, help="output file, or - for stdout (default PATTERN-TXxTY.EXT)")
     p.add_argument("--json", action="store_true", help="print a summary as JSON")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.set_defaults(func=run)
@@ -57,7 +58,10 @@ def run(args: argparse.Namespace) -> int:
 
 def _write(args: argparse.Namespace, table: export.TileTable | export.DepthTable, tile: tuple[int, int]) -> int:
     out = args.output or export.default_output(args.pattern, args.fmt, tile, args.depth)
-    summary = export.export(table, args.fmt, out)
+    summary = export.export(table, args.fmt, None if out == "-" else out)
+    if out == "-":
+        sys.stdout.write(summary.pop("text"))
+        return 0
     if args.json:
         print(json.dumps(summary))
     elif not args.quiet:
