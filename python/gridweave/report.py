@@ -290,6 +290,10 @@ def render_html(results: list[FigureResult], bench: list[MarkdownTable], mach: d
              f"<code>{html.escape(settings['command'])}</code>.</p>", "<nav><ul>"]
     for r in results:
         parts.append(f'<li><a href="#fig-{html.escape(r.name)}">{_title(r.name)}</a></li>')
+    missing = [n for n in FIGURE_TITLES if n not in {r.name for r in results} and n not in figures.FIGURES]
+    if missing:
+        parts.append('<li class="note">not in this build: '
+                     + "; ".join(_title(n) for n in missing) + "</li>")
     parts += ['<li><a href="#benchmarks">Benchmarks</a></li>', '<li><a href="#machine">Machine and settings</a></li>',
               "</ul></nav>"]
     for r in results:
