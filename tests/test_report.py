@@ -62,8 +62,9 @@ def _fake_figure(name: str, fail: bool = False) -> str:
 
 @pytest.fixture
 def registry(monkeypatch):
-    reg = dict(figures.FIGURES)
-    reg["x"] = _fake_figure("x")
+    # a light registry (the real figures of the anti-aliasing and volume issues take minutes):
+    # Fig. 3 and a fake figure with nested numbers stand for every kind of figure
+    reg = {"3": figures.FIGURES["3"], "x": _fake_figure("x")}
     monkeypatch.setattr(figures, "FIGURES", reg)
     return reg
 
@@ -94,9 +95,9 @@ def test_report_holds_every_figure_and_its_numbers(tmp_path, registry):
     page = (tmp_path / "index.html").read_text()
     for name in registry:
         assert f'id="fig-{name}"' in page
-    fig1 = json.loads((tmp_path / "fig-1" / "fig1.json").read_text())
+    fig3 = json.loads((tmp_path / "fig-3" / "fig3.json").read_text())
     # the numbers in the page are the figure's own (4 significant digits)
-    assert f"{fig1['interleaved']['aliasing_potential']:.4g}" in page
+    assert f"<td>{fig3['grids']['1']['offset_x']:.4g}</td>" in page
     assert "<td>accumulation</td><td>0.031</td><td>0.12</td>" in page  # a row per method, a column per measure
     assert "<td>20.plain.rmse</td>" not in page and "<th>plain.rmse</th>" in page
     assert "50 values, 0 … 1" in page  # long lists are summarized
@@ -136,13 +137,13 @@ def test_benchmark_tables_are_shown(tmp_path, monkeypatch):
 
 
 def test_failing_figure_is_shown_and_fails_the_command(tmp_path, monkeypatch, capsys):
-    reg = {"1": figures.FIGURES["1"], "bad": _fake_figure("bad", fail=True)}
+    reg = {"3": figures.FIGURES["3"], "bad": _fake_figure("bad", fail=True)}
     monkeypatch.setattr(figures, "FIGURES", reg)
     rc = main(["report", "--out", str(tmp_path), "--quiet"])
     err = capsys.readouterr().err
     assert rc == 1 and "figure bad failed: RuntimeError: scene file is garbled" in err
     page = (tmp_path / "index.html").read_text()
-    assert 'class="error">this figure failed' in page and 'id="fig-1"' in page
+    assert 'class="error">this figure failed' in page and 'id="fig-3"' in page
 
 
 def test_unknown_figure_is_a_usage_error(tmp_path, capsys):
@@ -151,13 +152,19 @@ def test_unknown_figure_is_a_usage_error(tmp_path, capsys):
     assert not (tmp_path / "r").exists()
 
 
-def test_demo_runs_the_report_quietly_when_piped(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "gridweave.cli", "demo", "--out", str(tmp_path), "--json"],
+def test_demo_runs_the_report_of_every_registered_figure(tmp_path, registry, capsys):
+    assert main(["demo", "--out", str(tmp_path), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["report"] == str(tmp_path / "index.html") and set(s["figures"]) == set(registry)
+    assert (tmp_path / "index.html").exists()
+
+
+def test_report_is_quiet_when_piped(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "gridweave.cli", "demo", "--out", str(tmp_path), "--figures", "3"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert r.stderr == ""  # no progress bar on a pipe
-    s = json.loads(r.stdout)
-    assert s["report"] == str(tmp_path / "index.html") and set(s["figures"]) == set(figures.FIGURES)
+    assert r.stdout.startswith(f"report: {tmp_path / 'index.html'} (1 figures, ") and r.stdout.count("\n") == 1
 
 
 def test_markdown_tables_and_number_tables():
