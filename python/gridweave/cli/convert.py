@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import textwrap
 
 from gridweave import pointio
 
@@ -13,9 +14,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "convert",
         help="convert point sets between utk, pbrt-v4 pspec, .npy and .json",
-        description="Read every point set of IN and write them to OUT, formats by extension: "
+        description=textwrap.fill(
+        "Read every point set of IN and write them to OUT, formats by extension: "
         ".txt/.dat (utk text), .bin (utk binary: uint32 count + float64 points per set), "
-        ".pspec (pbrt-v4 pspec text input), .f32 (pspec binary input: float32 pairs), .npy, .json.",
+        ".pspec (pbrt-v4 pspec text input), .f32 (pspec binary input: float32 pairs), .npy, .json.", 90),
         epilog="example: gridweave convert utk_points.bin points.txt --dims 2\n"
         "example: gridweave pattern fpo -n 1024 --sets 8 -o fpo.txt && gridweave convert fpo.txt fpo.pspec",
         formatter_class=argparse.RawDescriptionHelpFormatter,

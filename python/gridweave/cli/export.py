@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import textwrap
 
 from gridweave import export
 
@@ -14,12 +15,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "export",
         help="per-pixel sample tables for shaders and sample-position hardware",
-        description="Write the tile's per-pixel sample positions as shader constant arrays "
+        description=textwrap.fill(
+        "Write the tile's per-pixel sample positions as shader constant arrays "
         "(glsl, hlsl, wgsl), JSON, a data texture (png: 16-bit linear, exr: float; texel "
         "(x*S+k, y) = sample k of tile pixel (x, y), RG offset, B first further dimension, A valid) "
         "or tables for programmable sample positions (vk-sample-locations, d3d12-sample-positions: "
         "1x1 or 2x2 pixel grids, 1/16-pixel positions, a C header, or JSON when -o ends in .json). "
-        "With --depth: one depth offset per pixel class (interleaved volume slicing).",
+        "With --depth: one depth offset per pixel class (interleaved volume slicing).", 90),
         epilog="example: gridweave export blue-noise --tile 4 --spp 4 --format glsl -o samples.glsl\n"
         "example: gridweave export jittered --tile 2 --spp 4 --format d3d12-sample-positions -o pos.h\n"
         "example: gridweave export jittered --tile 4 -d 3 --depth --format wgsl -o depth.wgsl",
