@@ -125,7 +125,7 @@ def test_tutorial_pictures_exist_or_await_their_figure():
     pics = re.findall(r"!\[[^\]]*\]\((img/[^)]+)\)", text)
     assert len(pics) >= 8
     for pic in pics:
-        m = re.fullmatch(r"img/fig(\w+)\.png", pic)
+        m = re.fullmatch(r"img/fig([a-z0-9]+)(?:_[\w-]+)?\.png", pic)
         if m and m.group(1) not in FIGURES:
             continue  # made by `scripts/tutorial_images.sh` once that figure is registered
         assert (ROOT / "docs" / pic).exists(), f"docs/{pic} is missing: run scripts/tutorial_images.sh"
