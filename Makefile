@@ -7,7 +7,7 @@ export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 DEMO_OUT ?= out/report
 
-.PHONY: setup system-deps build demo test lint fmt bench clean
+.PHONY: setup system-deps build demo test lint fmt bench clean docs
 
 $(VENV)/.installed: requirements-dev.txt
 	$(PYTHON) -m venv $(VENV)
@@ -41,6 +41,11 @@ test: system-deps build
 
 bench: build
 	$(VENV)/bin/gridweave bench all
+
+# regenerate docs/api.md from the docstrings and the tutorial's pictures in docs/img/
+docs: build
+	$(PY) scripts/gen_api_docs.py
+	bash scripts/tutorial_images.sh
 
 fmt:
 	cargo fmt --all
