@@ -97,7 +97,7 @@ class Layout:
     >>> lay = Layout("blue-noise", tile=2, size=(8, 8), n=16, seed=3)
     >>> len(lay.grids), lay.grids.sizes[0].tolist()
     (16, [4, 4])
-    >>> lay.counts().sum() == lay.sample_count
+    >>> bool(lay.counts().sum() == lay.sample_count)
     True
     """
 
@@ -199,8 +199,11 @@ class Layout:
         return Grids(off, tile, sizes, extra)
 
     def samples(self) -> Samples:
-        """All samples with their pixels, grid by grid."""
-        return Samples(*self._n.samples())
+        """All samples with their pixels, grid by grid (refused beyond 2^26 samples)."""
+        try:
+            return Samples(*self._n.samples())
+        except ValueError as e:
+            raise UsageError(str(e)) from None
 
     def counts(self) -> np.ndarray:
         """Each pixel's sample count, (H, W) uint32."""

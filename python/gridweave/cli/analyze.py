@@ -22,6 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("file", help="point file (.txt, .npy, .json)")
     p.add_argument("--json", action="store_true", help="print the measures as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("-r", "--resolution", type=int, default=None, help="periodogram size R (odd)")
     p.add_argument("--spectrum", help="save the periodogram picture (PNG)")
     p.add_argument("--radial", help="save the radial power and anisotropy (CSV)")
@@ -32,7 +33,9 @@ def run(args: argparse.Namespace) -> int:
     sets = pointio.read_points(args.file)
     n = len(sets[0])
     r = args.resolution or analysis.default_resolution(n)
-    per_set = [analysis.analyze(s, r) for s in sets]
+    from gridweave.cli.progress import track
+
+    per_set = [analysis.analyze(s, r) for s in track(sets, "analyzing sets", args.quiet or len(sets) == 1)]
     keys = ["n", "dims", "delta_min", "delta_avg", "nu_eff", "oscillations", "l2_star", "centered_l2"]
     summary = {k: per_set[0][k] if k in ("n", "dims") else float(np.mean([m[k] for m in per_set])) for k in keys}
     if len(sets) > 1:
@@ -41,11 +44,7 @@ def run(args: argparse.Namespace) -> int:
         power = analysis.averaged_periodogram(sets, r)
         rad = analysis.radial(power)
         if args.radial:
-            with atomic_path(args.radial) as tmp:
-                rows = ["frequency,frequency_over_sqrt_n,power,anisotropy_db"]
-                for f, p, a in zip(rad.frequency, rad.power, rad.anisotropy_db, strict=True):
-                    rows.append(f"{f},{f / np.sqrt(n):.6g},{p:.6g},{a:.6g}")
-                tmp.write_text("\n".join(rows) + "\n")
+            write_radial(args.radial, rad, n)
         if args.spectrum:
             from gridweave.plots import save_spectrum
 
@@ -56,3 +55,12 @@ def run(args: argparse.Namespace) -> int:
         for k, v in summary.items():
             print(f"{k:>13}: {v:.6g}" if isinstance(v, float) else f"{k:>13}: {v}")
     return 0
+
+
+def write_radial(path: str, rad: analysis.Radial, n: int) -> None:
+    """The radial power and anisotropy as CSV, frequencies also in units of sqrt(N)."""
+    with atomic_path(path) as tmp:
+        rows = ["frequency,frequency_over_sqrt_n,power,anisotropy_db"]
+        for f, p, a in zip(rad.frequency, rad.power, rad.anisotropy_db, strict=True):
+            rows.append(f"{f},{f / np.sqrt(n):.6g},{p:.6g},{a:.6g}")
+        tmp.write_text("\n".join(rows) + "\n")

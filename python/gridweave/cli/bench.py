@@ -17,6 +17,8 @@ BENCHES: dict[str, tuple[str, str, str]] = {
                  "blue-noise and fpo generation against a SciPy Voronoi Lloyd loop"),
     "periodogram": ("gridweave.bench_suite", "periodogram_bench",
                     "matrix-product periodogram against a direct per-frequency loop"),
+    "interchange": ("gridweave.bench_product", "interchange_bench", "point-set formats: utk .bin against text"),
+    "export": ("gridweave.bench_product", "export_bench", "tile export in every shader/texture format"),
     "volume": ("gridweave.bench_volume", "volume_bench",
                "slicing time vs planes, interleaving overhead, vtkFixedPointVolumeRayCastMapper, peak RSS"),
 }
@@ -29,6 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("what", choices=[*BENCHES, "all"])
     p.add_argument("--json", action="store_true")
     p.add_argument("--quick", action="store_true", help="smaller sizes")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
@@ -43,10 +46,19 @@ def timed(f: Callable[[], Any], repeat: int = 1) -> tuple[float, Any]:
 
 
 def machine() -> dict[str, Any]:
+    """The CPU model, core count and versions, for the benchmark record."""
     import os
 
-    return {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
-            "python": platform.python_version()}
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+            "numpy": np.__version__, "platform": platform.platform()}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -56,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
 
     out: dict[str, Any] = {"machine": machine()}
     names = list(BENCHES) if args.what == "all" else [args.what]
-    for name in track(names, "benchmarks", quiet=args.json):
+    for name in track(names, "benchmarks", quiet=args.json or args.quiet):
         module, func, _ = BENCHES[name]
         out[name] = getattr(importlib.import_module(module), func)(quick=args.quick)
     if args.json:
