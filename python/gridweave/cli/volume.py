@@ -9,8 +9,7 @@ from typing import Any
 
 from gridweave.errors import UsageError
 
-EXAMPLE = ("example: gridweave volume mlobb --planes 60 --method interleaved --tile 2 --size 512x512 "
-           "-o ml.png --metrics ml.json")
+EXAMPLE = "example: gridweave volume mlobb --planes 60 -o ml.png --metrics m.json"
 
 
 def _triple(text: str, what: str, integer: bool = False) -> tuple[Any, Any, Any]:
