@@ -1,0 +1,55 @@
+//! Criterion benches of volume slicing: plain against interleaved (2 × 2 tile) at 512 × 512 on
+//! the 256³ phantom, and the interleaving pass alone (four 256 × 256 class images into the
+//! 512 × 512 image), whose cost does not depend on the number of planes. The overhead of
+//! interleaving in equivalent planes is (interleave pass) / (time of one plane).
+use criterion::{criterion_group, criterion_main, Criterion};
+use gridweave::interleave::render_grids;
+use gridweave::volume::{
+    depth_offsets, phantom, render_with, volume_layout, BlockRanges, DepthOffsets, RenderMethod,
+    RenderOptions, TransferFunction,
+};
+use gridweave::{Filter, Grid, GridRenderer};
+use std::hint::black_box;
+
+/// A renderer that only fills its grid image: what is left is the interleaving pass.
+struct Flat;
+impl GridRenderer for Flat {
+    fn render_grid(&self, _g: &Grid, out: &mut [f32]) -> gridweave::Result<()> {
+        out.fill(0.5);
+        Ok(())
+    }
+}
+
+fn volume(c: &mut Criterion) {
+    let vol = phantom(256).unwrap();
+    let ranges = BlockRanges::new(&vol.view());
+    let tf = TransferFunction::preset("phantom").unwrap();
+    let mut g = c.benchmark_group("volume");
+    g.sample_size(10);
+    for planes in [60usize, 120] {
+        for method in [RenderMethod::Slices, RenderMethod::Interleaved] {
+            let o = RenderOptions {
+                method,
+                planes,
+                view: [0.0, -1.0, 0.5],
+                ..RenderOptions::default()
+            };
+            g.bench_function(format!("{method:?}/{planes}"), |b| {
+                b.iter(|| render_with(vol.view(), &ranges, &tf, black_box(&o)).unwrap())
+            });
+        }
+    }
+    let offsets = depth_offsets(DepthOffsets::BlueNoise, 2, 0).unwrap();
+    let layout = volume_layout(2, &offsets, [512, 512]).unwrap();
+    g.bench_function("interleave-pass/2x2", |b| {
+        b.iter(|| render_grids(black_box(&layout), &Flat, Filter::Box).unwrap())
+    });
+    let plain = volume_layout(1, &[0.0], [512, 512]).unwrap();
+    g.bench_function("single-grid-pass/1x1", |b| {
+        b.iter(|| render_grids(black_box(&plain), &Flat, Filter::Box).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, volume);
+criterion_main!(benches);
