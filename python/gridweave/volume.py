@@ -33,7 +33,7 @@ OFFSETS: tuple[str, ...] = ("blue-noise", "jittered", "regular", "zero")
 MAX_VOXELS = 1 << 31
 
 
-@dataclass
+@dataclass(eq=False)
 class Volume:
     """A 3-D scalar field normalised to [0, 1] with its voxel spacing.
 
