@@ -215,6 +215,15 @@ def test_raw_and_numpy(tmp_path):
         gv.load_volume(tmp_path / "c.npy")
 
 
+def test_volume_values_are_read_only_without_freezing_the_callers_array():
+    a = np.random.default_rng(3).random((4, 5, 6)).astype(np.float32)
+    v = gv.Volume(a)
+    with pytest.raises(ValueError):
+        v.data[0, 0, 0] = 1.0
+    a[0, 0, 0] = 0.5  # the caller's array is still writable
+    assert v.block_ranges().shape == (1, 2)
+
+
 def test_window_and_builtins():
     v = gv.Volume.from_array(np.arange(8, dtype=np.int16).reshape(2, 2, 2) * 100, window=(100, 500))
     assert v.data.ravel().tolist() == pytest.approx([0, 0, 0.25, 0.5, 0.75, 1, 1, 1])

@@ -67,8 +67,8 @@ class Volume:
 
     def __post_init__(self) -> None:
         # the values are read-only: the cached block ranges (empty-space skipping) describe them
-        self.data = np.ascontiguousarray(self.data, dtype=np.float32)
-        self.data.flags.writeable = False
+        self.data = np.ascontiguousarray(self.data, dtype=np.float32).view()  # a view: the caller's
+        self.data.flags.writeable = False  # array stays writable, this one is not
 
     def block_ranges(self) -> np.ndarray:
         """(min, max) of each 8^3 block, computed once (for empty-space skipping).
