@@ -37,6 +37,9 @@ MAX_VOXELS = 1 << 31
 class Volume:
     """A 3-D scalar field normalised to [0, 1] with its voxel spacing.
 
+    ``data`` is a read-only view (no copy) of the array given; do not change that array afterwards,
+    since the block ranges that empty-space skipping uses are computed once and kept.
+
     Attributes
     ----------
     data : (nz, ny, nx) float32, C-contiguous, values in [0, 1]
