@@ -214,7 +214,10 @@ impl<'a> VolumeView<'a> {
         let mut c = [0usize; 3];
         let mut t = [0f32; 3];
         for a in 0..3 {
-            let f = u[a].clamp(0.0, (self.dims[a] - 1) as f32);
+            // plain comparisons (u is finite): no NaN handling in the hot loop
+            let hi = (self.dims[a] - 1) as f32;
+            let f = if u[a] > 0.0 { u[a] } else { 0.0 };
+            let f = if f < hi { f } else { hi };
             // SAFETY: f is finite and in [0, n − 1], so its truncation fits a u32.
             let i = (unsafe { f.to_int_unchecked::<u32>() } as usize).min(self.dims[a] - 2);
             c[a] = i;

@@ -163,5 +163,14 @@ impl TransferFunction {
 /// Index of value `v` in a lookup table (nearest entry; values outside [0, 1] clamp).
 #[inline(always)]
 pub(crate) fn lut_index(v: f32) -> usize {
-    ((v * (LUT_SIZE - 1) as f32 + 0.5).max(0.0) as usize).min(LUT_SIZE - 1)
+    let x = v * (LUT_SIZE - 1) as f32 + 0.5;
+    // comparisons instead of max/min: NaN (never produced by finite volumes) maps to 0
+    let x = if x > 0.0 { x } else { 0.0 };
+    let x = if x < (LUT_SIZE - 1) as f32 {
+        x
+    } else {
+        (LUT_SIZE - 1) as f32
+    };
+    // SAFETY: x is in [0, LUT_SIZE − 1], so its truncation fits a u32.
+    unsafe { x.to_int_unchecked::<u32>() as usize }
 }
