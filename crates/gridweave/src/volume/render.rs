@@ -5,7 +5,6 @@ use super::occupancy::{BlockRanges, Occupancy};
 use super::tf::{lut_index, TransferFunction};
 use super::VolumeView;
 use crate::error::{invalid, Error, Result};
-use crate::interleave::{render_grids, Filter};
 use crate::layout::{Grid, GridRenderer, Layout, Tile};
 use crate::pattern::BasisPattern;
 use crate::rng::{hash4, to_unit};
@@ -604,6 +603,57 @@ impl Default for RenderOptions {
     }
 }
 
+/// Renders the pixel classes of a volume layout (one sample at each pixel centre, as made by
+/// [`volume_layout`]) and interleaves them: each class image is scattered into the pixels of its
+/// class, which is the box-filtered interleave of [`render_grids`](crate::interleave::render_grids)
+/// when every pixel holds exactly one sample, without the general filter's sums and weights. One
+/// pass over the image, whatever the number of planes; a 1 × 1 tile renders straight into the
+/// image.
+pub fn interleave_classes(layout: &Layout, renderer: &dyn GridRenderer) -> Result<Vec<f32>> {
+    let [w, h] = layout.size();
+    let grids = layout.grids();
+    let one_per_pixel = layout
+        .tile()
+        .is_some_and(|t| t.tx == t.tx.round() && t.tx == t.ty)
+        && grids.len() as f64 == layout.tile().map_or(0.0, |t| t.area())
+        && grids
+            .iter()
+            .all(|g| g.offset.iter().all(|o| o.fract() == 0.5));
+    if !one_per_pixel {
+        return Err(invalid(
+            "interleave_classes needs a layout with one sample at each pixel centre",
+        ));
+    }
+    let mut out = vec![0.0f32; w * h * 4];
+    if let [g] = grids {
+        renderer.render_grid(g, &mut out)?;
+        return Ok(out);
+    }
+    let images: Vec<Vec<f32>> = grids
+        .par_iter()
+        .map(|g| {
+            let mut img = vec![0.0f32; g.len() * 4];
+            renderer.render_grid(g, &mut img).map(|_| img)
+        })
+        .collect::<Result<_>>()?;
+    let m = grids[0].spacing[0] as usize;
+    out.par_chunks_mut(w * 4).enumerate().for_each(|(y, row)| {
+        for (g, img) in grids.iter().zip(&images) {
+            let (i0, j0) = (g.offset[0] as usize, g.offset[1] as usize);
+            if y < j0 || (y - j0) % m != 0 {
+                continue;
+            }
+            let b = (y - j0) / m;
+            let src = &img[b * g.size[0] * 4..(b + 1) * g.size[0] * 4];
+            for (a, px) in src.chunks_exact(4).enumerate() {
+                let x = i0 + a * m;
+                row[x * 4..x * 4 + 4].copy_from_slice(px);
+            }
+        }
+    });
+    Ok(out)
+}
+
 fn check_ranges(vol: &VolumeView<'_>, ranges: &BlockRanges) -> Result<()> {
     if ranges.fits(vol.dims()) {
         Ok(())
@@ -639,7 +689,7 @@ pub fn render_with(
     match o.method {
         RenderMethod::Slices | RenderMethod::Interleaved => {
             let s = Slicer::with_ranges(vol, ranges, tf, camera, o.planes, o.compositing)?;
-            render_grids(&layout, &s, Filter::Box)
+            interleave_classes(&layout, &s)
         }
         RenderMethod::RayMarch => {
             let r = RayMarcher::with_ranges(
@@ -651,7 +701,7 @@ pub fn render_with(
                 o.early_termination,
                 o.compositing,
             )?;
-            render_grids(&layout, &r, Filter::Box)
+            interleave_classes(&layout, &r)
         }
     }
 }

@@ -252,7 +252,33 @@ fn zero_offsets_reproduce_plain_slicing_exactly() {
             volume_layout(m, &depth_offsets(DepthOffsets::Zero, m, 0).unwrap(), o.size).unwrap();
         let il = render_grids(&layout, &slicer, Filter::Box).unwrap();
         assert_eq!(il, plain, "tile {m}");
+        // the direct scatter is the box-filtered interleave when each pixel holds one sample
+        assert_eq!(
+            interleave_classes(&layout, &slicer).unwrap(),
+            plain,
+            "tile {m}"
+        );
     }
+    // with offsets too, the scatter equals the general interleaver
+    let off = depth_offsets(DepthOffsets::BlueNoise, 3, 4).unwrap();
+    let layout = volume_layout(3, &off, [37, 29]).unwrap();
+    let cam = Camera::new(o.view, None, o.projection, [37, 29], vol.view().radius()).unwrap();
+    let slicer = Slicer::new(vol.view(), &tf, cam, 30, Compositing::Float).unwrap();
+    assert_eq!(
+        interleave_classes(&layout, &slicer).unwrap(),
+        render_grids(&layout, &slicer, Filter::Box).unwrap()
+    );
+    let general = crate::Layout::for_method(
+        crate::Method::Interleaved,
+        crate::PatternKind::Random,
+        1,
+        2,
+        2.0,
+        [8, 8],
+        1,
+    )
+    .unwrap();
+    assert!(interleave_classes(&general, &slicer).is_err());
     // and non-zero offsets change the image
     let il = render(
         vol.view(),
