@@ -612,13 +612,23 @@ impl Default for RenderOptions {
 pub fn interleave_classes(layout: &Layout, renderer: &dyn GridRenderer) -> Result<Vec<f32>> {
     let [w, h] = layout.size();
     let grids = layout.grids();
-    let one_per_pixel = layout
+    // an integer square tile whose grids sit near the pixel centres, one in each pixel of the
+    // tile ((i + ½)/m · m need not be exactly i + ½ in floating point)
+    let m = layout
         .tile()
-        .is_some_and(|t| t.tx == t.tx.round() && t.tx == t.ty)
-        && grids.len() as f64 == layout.tile().map_or(0.0, |t| t.area())
-        && grids
-            .iter()
-            .all(|g| g.offset.iter().all(|o| o.fract() == 0.5));
+        .map_or(0.0, |t| if t.tx == t.ty { t.tx } else { 0.0 });
+    let mut seen = vec![false; grids.len()];
+    let one_per_pixel = m >= 1.0
+        && m == m.round()
+        && grids.len() == (m * m) as usize
+        && grids.iter().all(|g| {
+            let near_centre = g
+                .offset
+                .iter()
+                .all(|o| (o.fract() - 0.5).abs() < 0.25 && *o < m);
+            let c = g.offset[1] as usize * m as usize + g.offset[0] as usize;
+            near_centre && c < seen.len() && !std::mem::replace(&mut seen[c], true)
+        });
     if !one_per_pixel {
         return Err(invalid(
             "interleave_classes needs a layout with one sample at each pixel centre",
@@ -636,7 +646,7 @@ pub fn interleave_classes(layout: &Layout, renderer: &dyn GridRenderer) -> Resul
             renderer.render_grid(g, &mut img).map(|_| img)
         })
         .collect::<Result<_>>()?;
-    let m = grids[0].spacing[0] as usize;
+    let m = m as usize;
     out.par_chunks_mut(w * 4).enumerate().for_each(|(y, row)| {
         for (g, img) in grids.iter().zip(&images) {
             let (i0, j0) = (g.offset[0] as usize, g.offset[1] as usize);

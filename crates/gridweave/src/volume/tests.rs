@@ -260,8 +260,9 @@ fn zero_offsets_reproduce_plain_slicing_exactly() {
         );
     }
     // with offsets too, the scatter equals the general interleaver
-    let off = depth_offsets(DepthOffsets::BlueNoise, 3, 4).unwrap();
-    let layout = volume_layout(3, &off, [37, 29]).unwrap();
+    // (m = 11: (i + ½)/m · m is not exactly i + ½ for every i)
+    let off = depth_offsets(DepthOffsets::BlueNoise, 11, 4).unwrap();
+    let layout = volume_layout(11, &off, [37, 29]).unwrap();
     let cam = Camera::new(o.view, None, o.projection, [37, 29], vol.view().radius()).unwrap();
     let slicer = Slicer::new(vol.view(), &tf, cam, 30, Compositing::Float).unwrap();
     assert_eq!(
