@@ -203,6 +203,43 @@ fn count_below(o: f64, s: f64, extent: usize) -> usize {
     k
 }
 
+/// Below this [`pixel_shift_symmetry`](crate::measure::pixel_shift_symmetry) a basis repeats
+/// itself from pixel to pixel (relaxations of few points can settle into such a lattice).
+pub const MIN_PIXEL_SHIFT_DISTANCE: f64 = 0.25;
+
+/// The basis of an interleaved tile: the pattern of `seed`, unless it nearly repeats itself
+/// one pixel over, which would give every pixel of the tile the same sub-pattern (the
+/// accumulation buffer the method is meant to avoid); then up to 7 further seeds derived from
+/// it are tried and the least self-similar pattern is kept.
+fn interleaved_basis(
+    kind: PatternKind,
+    n: usize,
+    dims: usize,
+    tile: Tile,
+    seed: u64,
+) -> Result<BasisPattern> {
+    let mut best: Option<(f64, BasisPattern)> = None;
+    for attempt in 0..8u64 {
+        let s = if attempt == 0 {
+            seed
+        } else {
+            hash4(seed, 0x5e1f, attempt, 0)
+        };
+        let p = PatternSpec::new(kind, n, dims, s).generate()?;
+        if kind == PatternKind::Regular {
+            return Ok(p);
+        }
+        let sym = crate::measure::pixel_shift_symmetry(&p, tile);
+        if sym >= MIN_PIXEL_SHIFT_DISTANCE {
+            return Ok(p);
+        }
+        if best.as_ref().is_none_or(|(b, _)| sym > *b) {
+            best = Some((sym, p));
+        }
+    }
+    Ok(best.map(|(_, p)| p).expect("at least one attempt"))
+}
+
 impl Layout {
     /// Repeats `pattern` over a `tile` on an image of `size` = (W, H) pixels.
     pub fn new(pattern: BasisPattern, tile: Tile, size: [usize; 2]) -> Result<Self> {
@@ -264,7 +301,7 @@ impl Layout {
             Method::Interleaved => {
                 let t = Tile::square(tile)?;
                 let n = (spp as f64 * t.area()).round().max(1.0) as usize;
-                let p = PatternSpec::new(kind, n, dims, seed).generate()?;
+                let p = interleaved_basis(kind, n, dims, t, seed)?;
                 Layout::new(p, t, size)
             }
             Method::Independent => {

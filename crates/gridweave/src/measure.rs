@@ -1,6 +1,7 @@
 //! Spatial measures of point sets: toroidal nearest-neighbour distances (psa's δ_X and δ̄_X)
 //! and the closed-form L2 discrepancies.
 use crate::error::{invalid, Result};
+use crate::layout::Tile;
 use crate::pattern::BasisPattern;
 use crate::torus::TorusGrid;
 use rayon::prelude::*;
@@ -42,6 +43,40 @@ pub fn min_distances(p: &BasisPattern) -> Result<(f64, f64)> {
     let min = nn.iter().copied().fold(f64::MAX, f64::min) / h;
     let avg = nn.iter().sum::<f64>() / nn.len() as f64 / h;
     Ok((min, avg))
+}
+
+/// How far a basis pattern is from repeating itself one pixel over on its tile: the mean,
+/// over points, of the toroidal distance from the point shifted by one pixel (1/Tx or 1/Ty in
+/// tile units) to the nearest point of the pattern, over the hexagonal distance; the smaller of
+/// the two shifts. 0 means every pixel of the tile holds the same sub-pattern (an accumulation
+/// buffer in disguise); blue noise gives about 0.5. Tiles narrower than 2 pixels give infinity.
+pub fn pixel_shift_symmetry(p: &BasisPattern, tile: Tile) -> f64 {
+    let n = p.len();
+    if n < 2 {
+        return f64::INFINITY;
+    }
+    let pts: Vec<f64> = (0..n)
+        .flat_map(|i| [p.point(i)[0], p.point(i)[1]])
+        .collect();
+    let grid = TorusGrid::new(&pts, 2, 2.0);
+    let h = hex_distance(n);
+    let mut best = f64::INFINITY;
+    for (dx, dy) in [(1.0 / tile.tx, 0.0), (0.0, 1.0 / tile.ty)] {
+        if dx * 2.0 > 1.0 || dy * 2.0 > 1.0 {
+            continue;
+        }
+        let sum: f64 = (0..n)
+            .map(|i| {
+                let q = [
+                    (pts[2 * i] + dx).rem_euclid(1.0),
+                    (pts[2 * i + 1] + dy).rem_euclid(1.0),
+                ];
+                grid.nearest(&q, None).map_or(0.0, |(_, d2)| d2.sqrt())
+            })
+            .sum();
+        best = best.min(sum / n as f64 / h);
+    }
+    best
 }
 
 fn check(points: &[f64], dims: usize) -> Result<usize> {

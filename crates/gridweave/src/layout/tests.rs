@@ -169,3 +169,39 @@ proptest! {
         prop_assert_eq!(l.counts().iter().map(|&c| c as u64).sum::<u64>(), l.sample_count());
     }
 }
+
+#[test]
+fn interleaved_bases_do_not_repeat_from_pixel_to_pixel() {
+    use crate::measure::pixel_shift_symmetry;
+    let t = Tile::square(2.0).unwrap();
+    // A lattice with a one-pixel period on a 2 x 2 tile: the same 4 points in every pixel.
+    let mut pts = Vec::new();
+    for (px, py) in [(0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5)] {
+        for (x, y) in [(0.1, 0.1), (0.35, 0.2), (0.2, 0.4), (0.4, 0.35)] {
+            pts.extend([px + x, py + y]);
+        }
+    }
+    let lattice = BasisPattern::new(pts, 2).unwrap();
+    assert!(pixel_shift_symmetry(&lattice, t) < 1e-12);
+    for seed in 0..24 {
+        for spp in [1, 4, 16] {
+            let l = Layout::for_method(
+                Method::Interleaved,
+                PatternKind::BlueNoise,
+                spp,
+                2,
+                2.0,
+                [8, 8],
+                seed,
+            )
+            .unwrap();
+            let sym = pixel_shift_symmetry(l.pattern(), t);
+            if spp > 1 {
+                assert!(
+                    sym >= MIN_PIXEL_SHIFT_DISTANCE,
+                    "seed {seed} spp {spp}: {sym}"
+                );
+            }
+        }
+    }
+}
