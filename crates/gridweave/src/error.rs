@@ -10,6 +10,9 @@ pub enum Error {
     /// A buffer would be larger than the documented limit.
     #[error("{0}")]
     TooLarge(String),
+    /// A file is malformed, truncated or mislabelled; the message says where.
+    #[error("{0}")]
+    Format(String),
 }
 
 /// Result type of gridweave.

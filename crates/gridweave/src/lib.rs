@@ -14,6 +14,7 @@ pub mod interleave;
 pub mod layout;
 pub mod measure;
 pub mod pattern;
+pub mod raster;
 pub mod rng;
 mod torus;
 

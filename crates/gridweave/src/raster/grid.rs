@@ -1,0 +1,215 @@
+//! The coherent grid scan converter: one regular grid (offset, spacing Tx × Ty, low-res
+//! size) rendered as a low-resolution image.
+//!
+//! Triangles are binned into bands of low-resolution rows by their bounding boxes; within a
+//! band each triangle visits only the rows and columns of its bounding box. For each row the
+//! span of covered samples is found from the three edge functions (a division gives the
+//! crossing, the exact fixed-point test then moves it by a sample at most a step or two) and
+//! filled like a memset (2-D, painter's order) or with a depth test (3-D). Bands run in
+//! parallel (rayon); the result is independent of the thread count.
+use super::fixed::{snap, Setup, SUBPIXEL};
+use super::scene::Scene;
+use crate::error::{invalid, Result};
+use crate::layout::{Grid, GridRenderer};
+use rayon::prelude::*;
+
+/// Low-resolution rows per bin.
+const BAND: usize = 16;
+/// No triangle: the background.
+const NONE: u32 = u32::MAX;
+
+/// Time and lens sample of a grid or sample from its extra dimensions (time, lens u, lens
+/// v: the default roles); mid-shutter and the lens centre when absent.
+#[inline]
+pub(crate) fn time_lens(extra: &[f64]) -> (f64, [f64; 2]) {
+    (
+        extra.first().copied().unwrap_or(0.5),
+        [
+            extra.get(1).copied().unwrap_or(0.5),
+            extra.get(2).copied().unwrap_or(0.5),
+        ],
+    )
+}
+
+/// Renders grids of a scene at one image size.
+pub struct GridRaster<'a> {
+    scene: &'a Scene,
+    size: [usize; 2],
+    /// Set-up triangles of a static scene (no motion, no lens): shared by every grid.
+    fixed: Option<Vec<Setup>>,
+}
+
+impl<'a> GridRaster<'a> {
+    /// A grid renderer of `scene` for images of `size` = (W, H).
+    pub fn new(scene: &'a Scene, size: [usize; 2]) -> Result<Self> {
+        scene.validate()?;
+        let fixed = if scene.has_motion() || scene.has_lens() {
+            None
+        } else {
+            Some(setups(scene, size, 0.5, [0.5, 0.5]))
+        };
+        Ok(GridRaster { scene, size, fixed })
+    }
+}
+
+/// The set-up screen triangles of a scene at one time and lens sample.
+pub(crate) fn setups(scene: &Scene, size: [usize; 2], time: f64, lens: [f64; 2]) -> Vec<Setup> {
+    scene
+        .screen_triangles(size, time, lens)
+        .iter()
+        .filter_map(Setup::new)
+        .collect()
+}
+
+/// First index in `lo..hi` of a sorted coordinate list where `test` turns true (`rising`)
+/// or false (not rising), starting from the estimate `est`.
+#[inline]
+fn crossing(test: impl Fn(usize) -> bool, est: f64, lo: usize, hi: usize, rising: bool) -> usize {
+    let mut i = if est.is_finite() {
+        (est.max(lo as f64).min(hi as f64)) as usize
+    } else {
+        lo
+    };
+    if rising {
+        while i > lo && test(i - 1) {
+            i -= 1;
+        }
+        while i < hi && !test(i) {
+            i += 1;
+        }
+    } else {
+        while i > lo && !test(i - 1) {
+            i -= 1;
+        }
+        while i < hi && test(i) {
+            i += 1;
+        }
+    }
+    i
+}
+
+struct Binned {
+    t: u32,
+    a0: usize,
+    a1: usize,
+    b0: usize,
+    b1: usize,
+}
+
+impl GridRenderer for GridRaster<'_> {
+    fn render_grid(&self, g: &Grid, out: &mut [f32]) -> Result<()> {
+        let [w, h] = g.size;
+        if out.len() != w * h * 4 {
+            return Err(invalid(format!(
+                "grid {}: output has {} values, expected {w} × {h} × 4",
+                g.index,
+                out.len()
+            )));
+        }
+        if w == 0 || h == 0 {
+            return Ok(());
+        }
+        let owned;
+        let tris: &[Setup] = match &self.fixed {
+            Some(t) => t,
+            None => {
+                let (time, lens) = time_lens(&g.extra);
+                owned = setups(self.scene, self.size, time, lens);
+                &owned
+            }
+        };
+        let xf: Vec<f64> = (0..w).map(|a| snap(g.position(a, 0)[0])).collect();
+        let yf: Vec<f64> = (0..h).map(|b| snap(g.position(0, b)[1])).collect();
+        let nb = h.div_ceil(BAND);
+        let mut bins: Vec<Vec<Binned>> = (0..nb).map(|_| Vec::new()).collect();
+        for (t, s) in tris.iter().enumerate() {
+            let a0 = xf.partition_point(|&x| x < s.x0);
+            let a1 = xf.partition_point(|&x| x <= s.x1);
+            let b0 = yf.partition_point(|&y| y < s.y0);
+            let b1 = yf.partition_point(|&y| y <= s.y1);
+            if a0 >= a1 || b0 >= b1 {
+                continue;
+            }
+            for (k, bin) in bins
+                .iter_mut()
+                .enumerate()
+                .take((b1 - 1) / BAND + 1)
+                .skip(b0 / BAND)
+            {
+                let (lo, hi) = (b0.max(k * BAND), b1.min((k + 1) * BAND));
+                bin.push(Binned {
+                    t: t as u32,
+                    a0,
+                    a1,
+                    b0: lo,
+                    b1: hi,
+                });
+            }
+        }
+        let flat = self.scene.is_flat();
+        let bg = self.scene.background;
+        let (ox, sx) = (g.offset[0], g.spacing[0]);
+        out.par_chunks_mut(BAND * w * 4)
+            .zip(bins.par_iter())
+            .enumerate()
+            .for_each(|(k, (chunk, bin))| {
+                let rows = chunk.len() / (4 * w);
+                let mut idx = vec![NONE; rows * w];
+                let mut zb = if flat {
+                    Vec::new()
+                } else {
+                    vec![f64::INFINITY; rows * w]
+                };
+                for e in bin {
+                    let s = &tris[e.t as usize];
+                    for b in e.b0..e.b1 {
+                        let y = yf[b];
+                        let (mut lo, mut hi) = (e.a0, e.a1);
+                        for j in 0..3 {
+                            let ey = s.b[j] * y + s.c[j];
+                            let aj = s.a[j];
+                            if aj == 0.0 {
+                                if ey <= 0.0 {
+                                    hi = lo;
+                                }
+                                continue;
+                            }
+                            let test = |i: usize| aj * xf[i] + ey > 0.0;
+                            let est = ((-ey / aj) / SUBPIXEL - ox) / sx;
+                            if aj > 0.0 {
+                                lo = crossing(test, est.ceil(), lo, hi, true);
+                            } else {
+                                hi = crossing(test, est.ceil(), lo, hi, false);
+                            }
+                            if lo >= hi {
+                                break;
+                            }
+                        }
+                        if lo >= hi {
+                            continue;
+                        }
+                        let r = (b - k * BAND) * w;
+                        if flat {
+                            idx[r + lo..r + hi].fill(e.t);
+                        } else {
+                            for a in lo..hi {
+                                let z = s.depth(xf[a], y);
+                                if z < zb[r + a] {
+                                    zb[r + a] = z;
+                                    idx[r + a] = e.t;
+                                }
+                            }
+                        }
+                    }
+                }
+                for (px, &i) in chunk.chunks_exact_mut(4).zip(&idx) {
+                    px.copy_from_slice(if i == NONE {
+                        &bg
+                    } else {
+                        &tris[i as usize].color
+                    });
+                }
+            });
+        Ok(())
+    }
+}

@@ -1,0 +1,33 @@
+//! The rasterizer: scenes of triangles (2-D drawings and 3-D meshes, with motion and a
+//! thin-lens camera), a coherent grid scan converter ([`GridRaster`], a
+//! [`GridRenderer`](crate::GridRenderer)), a per-sample renderer with an acceleration
+//! structure ([`SampleRaster`], a [`SampleRenderer`](crate::layout::SampleRenderer)) and the
+//! exact box-filtered coverage reference ([`analytic_reference`]).
+//!
+//! Every renderer draws the same [`ScreenTriangle`]s ([`Scene::screen_triangles`]) with the
+//! same fixed-point edge functions and the same top-left fill rule, so grid and sample
+//! renders agree sample for sample.
+mod builtin;
+mod file;
+mod fixed;
+mod grid;
+mod obj;
+mod reference;
+mod render;
+mod sample;
+mod scene;
+
+pub use builtin::{builtin, BUILTINS};
+pub use fixed::{coverage_owner, SUBPIXEL};
+pub use grid::GridRaster;
+pub use obj::parse_obj;
+pub use reference::{analytic_reference, polygon_area, reference, REFERENCE_SPP};
+pub use render::{render, RenderOptions};
+pub use sample::SampleRaster;
+pub use scene::{
+    concentric_disk, Camera, Light, Motion, Object, Scene, ScreenTriangle, View, GUARD,
+    MAX_TRIANGLES,
+};
+
+#[cfg(test)]
+mod tests;

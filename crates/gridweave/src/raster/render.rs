@@ -1,0 +1,66 @@
+//! Rendering a scene with one of the three methods at equal samples per pixel.
+use super::grid::GridRaster;
+use super::sample::SampleRaster;
+use super::scene::Scene;
+use crate::error::{invalid, Result};
+use crate::interleave::{render_grids, render_samples, Filter};
+use crate::layout::{Layout, Method};
+use crate::pattern::PatternKind;
+
+/// How to render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// accumulation, interleaved or independent.
+    pub method: Method,
+    /// Basis pattern generator.
+    pub kind: PatternKind,
+    /// Samples per pixel (≥ 1).
+    pub spp: usize,
+    /// Interleaved tile side in pixels (real, > 0).
+    pub tile: f64,
+    /// Image size (W, H).
+    pub size: [usize; 2],
+    /// Seed of the pattern.
+    pub seed: u64,
+    /// Pixel filter (the independent method supports the box only).
+    pub filter: Filter,
+    /// Pattern dimensions; `None`: the scene's ([`Scene::sample_dims`]).
+    pub dims: Option<usize>,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            method: Method::Interleaved,
+            kind: PatternKind::BlueNoise,
+            spp: 4,
+            tile: 2.0,
+            size: [512, 512],
+            seed: 0,
+            filter: Filter::Box,
+            dims: None,
+        }
+    }
+}
+
+/// Renders `scene`: accumulation and interleaved through the grid scan converter and the
+/// interleaver, independent sample by sample. Returns H × W × 4 linear RGBA.
+pub fn render(scene: &Scene, o: &RenderOptions) -> Result<Vec<f32>> {
+    let dims = o
+        .dims
+        .unwrap_or_else(|| scene.sample_dims())
+        .max(scene.sample_dims());
+    let layout = Layout::for_method(o.method, o.kind, o.spp, dims, o.tile, o.size, o.seed)?;
+    if layout.is_per_pixel() {
+        if o.filter != Filter::Box {
+            return Err(invalid(
+                "the independent method supports only the box filter",
+            ));
+        }
+        let r = SampleRaster::new(scene, o.size)?;
+        render_samples(&layout, &r)
+    } else {
+        let r = GridRaster::new(scene, o.size)?;
+        render_grids(&layout, &r, o.filter)
+    }
+}
