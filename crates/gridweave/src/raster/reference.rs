@@ -127,7 +127,7 @@ pub fn analytic_reference(scene: &Scene, size: [usize; 2]) -> Result<Vec<f32>> {
                         if outside.len() >= 3 && polygon_area(&outside) > 1e-15 {
                             next.push(outside);
                         }
-                        rest = clip_plane(&rest, &f);
+                        rest = clip_plane(&rest, f);
                         if rest.len() < 3 {
                             break;
                         }
