@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 
 mod layout;
 mod patterns;
+mod raster;
 
 /// Converts a core error to a Python `ValueError` carrying its message.
 pub(crate) fn to_py(e: gridweave::Error) -> PyErr {
@@ -63,5 +64,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(version, m)?)?;
     patterns::register(m)?;
     layout::register(m)?;
+    raster::register(m)?;
     Ok(())
 }

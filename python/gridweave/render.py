@@ -1,0 +1,206 @@
+"""Rendering triangle scenes with the three methods (accumulation, interleaved, independent)
+at equal samples per pixel, and their references.
+
+Scenes are 2-D drawings of flat-coloured triangles (``siemens-star``, ``picket-fence``,
+``checkerboard``, ``rings``, ...), moving scenes (``wheel``, ``moving-fence``) and 3-D meshes
+(``cubes``, ``dof``, OBJ files, JSON scene files). The scan conversion, the per-sample
+renderer and the analytic reference live in Rust (``gridweave::raster``); this module wraps
+them.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from gridweave import _native
+from gridweave.errors import FormatError, UsageError
+from gridweave.layout import METHODS, parse_size
+
+#: Largest image a render accepts (the layout limit): 2^26 pixels, 8192 x 8192.
+MAX_PIXELS: int = 1 << 26
+
+SceneLike = "Scene | str | os.PathLike[str]"
+
+
+def builtin_scenes() -> dict[str, str]:
+    """Built-in scene names and their descriptions.
+
+    Examples
+    --------
+    >>> "siemens-star" in builtin_scenes()
+    True
+    """
+    return dict(_native.builtin_scenes())
+
+
+class Scene:
+    """A scene: a built-in, a ``.json`` scene file or an ``.obj`` mesh.
+
+    Examples
+    --------
+    >>> s = Scene("wheel")
+    >>> s.name, s.motion, s.dims
+    ('wheel', True, 3)
+    """
+
+    def __init__(self, source: Scene | str | os.PathLike[str]) -> None:
+        if isinstance(source, Scene):
+            self._n = source._n
+            return
+        text = os.fspath(source)
+        path = Path(text)
+        try:
+            if path.suffix.lower() in (".json", ".obj") or path.exists():
+                if not path.exists():
+                    raise FileNotFoundError(f"scene file not found: {text}")
+                self._n = _native.NativeScene.from_file(str(path))
+            else:
+                self._n = _native.NativeScene.builtin(text)
+        except FormatError:
+            raise
+        except ValueError as e:
+            raise UsageError(str(e)) from None
+
+    @property
+    def native(self) -> object:
+        """The Rust scene."""
+        return self._n
+
+    @property
+    def name(self) -> str:
+        """Built-in name or file stem."""
+        return self._n.name
+
+    @property
+    def flat(self) -> bool:
+        """True for 2-D drawings (painter's order), False for 3-D scenes (z-buffer)."""
+        return self._n.flat
+
+    @property
+    def motion(self) -> bool:
+        """True when something moves over the shutter interval."""
+        return self._n.motion
+
+    @property
+    def lens(self) -> bool:
+        """True when the camera has an aperture (depth of field)."""
+        return self._n.lens
+
+    @property
+    def dims(self) -> int:
+        """Sample dimensions a render needs: 2 (x, y), 3 (+ time) or 5 (+ lens u, v)."""
+        return self._n.dims
+
+    @property
+    def triangle_count(self) -> int:
+        """Number of triangles."""
+        return self._n.triangle_count
+
+    @property
+    def exact_reference(self) -> bool:
+        """True when :func:`reference` is exact (static 2-D scenes)."""
+        return self.flat and not self.motion
+
+    def screen_triangles(
+        self, size: tuple[int, int] | str = (512, 512), time: float = 0.5,
+        lens: tuple[float, float] = (0.5, 0.5),
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Triangles in draw order projected to pixels: ((n, 3, 3) x, y, depth; (n, 4) RGBA).
+
+        Examples
+        --------
+        >>> p, c = Scene("siemens-star").screen_triangles((64, 64))
+        >>> p.shape, c.shape
+        ((64, 3, 3), (64, 4))
+        """
+        return self._n.screen_triangles(parse_size(size), float(time), (float(lens[0]), float(lens[1])))
+
+    def __repr__(self) -> str:
+        kind = "2-D" if self.flat else "3-D"
+        return f"Scene({self.name!r}, {kind}, {self.triangle_count} triangles)"
+
+
+def _check_size(size: tuple[int, int] | str) -> tuple[int, int]:
+    w, h = parse_size(size)
+    if w * h > MAX_PIXELS:
+        raise UsageError(f"size {w}x{h} is more than the limit of {MAX_PIXELS} pixels (8192x8192)")
+    return w, h
+
+
+def render(
+    scene: Scene | str | os.PathLike[str],
+    method: str = "interleaved",
+    spp: int = 4,
+    tile: float = 2,
+    pattern: str = "blue-noise",
+    size: tuple[int, int] | str = (512, 512),
+    seed: int = 0,
+    filter: str = "box",  # noqa: A002 - the issue's name
+) -> np.ndarray:
+    """Render a scene: ``(H, W, 4)`` float32 linear RGBA.
+
+    ``accumulation`` renders ``spp`` regular grids (one pattern in every pixel),
+    ``interleaved`` renders ``spp * tile**2`` grids of a basis pattern on a ``tile x tile``
+    tile and interleaves them, ``independent`` gives every pixel its own pattern and renders
+    sample by sample. Moving and thin-lens scenes get a 3-D (x, y, t) or 5-D (x, y, t, u, v)
+    basis pattern. ``filter``: ``box``, ``tent[:radius]`` or ``gaussian[:sigma[:radius]]``
+    (weighted filters reach into neighbouring pixels; not for ``independent``).
+
+    Examples
+    --------
+    >>> img = render("siemens-star", spp=4, size=(32, 32))
+    >>> img.shape, img.dtype.name
+    ((32, 32, 4), 'float32')
+    >>> bool(abs(img[..., 0].mean() - 0.5) < 0.05)
+    True
+    """
+    s = Scene(scene)
+    if method not in METHODS:
+        raise UsageError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
+    if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)) or spp <= 0:
+        raise UsageError(f"samples per pixel must be a positive integer, got {spp!r}")
+    t = float(tile)
+    if not (np.isfinite(t) and t > 0):
+        raise UsageError(f"the tile must be a positive number of pixels, got {tile!r}")
+    w, h = _check_size(size)
+    try:
+        return _native.render_scene(s.native, method, pattern, int(spp), t, (w, h), int(seed), filter)
+    except FormatError:
+        raise
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+
+
+def reference(
+    scene: Scene | str | os.PathLike[str],
+    size: tuple[int, int] | str = (512, 512),
+    spp: int | None = None,
+) -> np.ndarray:
+    """The reference image of a scene, ``(H, W, 4)`` float32.
+
+    Static 2-D scenes: the exact box-filtered area coverage of every pixel, computed
+    analytically (each triangle clipped to each pixel square, overlaps resolved in draw
+    order). Moving, thin-lens and 3-D scenes: a high-sample render, interleaved on a 2 x 2
+    tile with ``spp`` (default 1024) samples per pixel of a scrambled Sobol' basis, box
+    filter, fixed seed (see :attr:`Scene.exact_reference`).
+
+    Examples
+    --------
+    >>> ref = reference("siemens-star", (16, 16))
+    >>> round(float(ref[..., 0].mean()), 6)
+    0.5
+    """
+    s = Scene(scene)
+    w, h = _check_size(size)
+    if spp is not None and (not isinstance(spp, (int, np.integer)) or spp <= 0):
+        raise UsageError(f"samples per pixel must be a positive integer, got {spp!r}")
+    try:
+        img, _exact = _native.reference_image(s.native, (w, h), None if spp is None else int(spp))
+    except FormatError:
+        raise
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    return img
