@@ -10,7 +10,7 @@ from typing import Any
 from gridweave.errors import UsageError
 
 # figure name -> module (gridweave.figures.<module>)
-FIGURES: dict[str, str] = {"1": "fig1"}
+FIGURES: dict[str, str] = {"1": "fig1", "2": "fig2", "4": "fig4", "dof": "figdof"}
 
 
 def make(name: str, out_dir: str | Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:

@@ -1,0 +1,104 @@
+"""Shared recipe of the rasterizer figures (2, 4, dof): render a scene with several methods at
+equal spp, compare each against the reference, and lay out images, error maps and error
+spectra with the metrics beside each."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from gridweave import imageio, metrics  # noqa: E402
+from gridweave.cli.progress import track  # noqa: E402
+from gridweave.files import atomic_path  # noqa: E402
+from gridweave.render import Scene, reference, render  # noqa: E402
+
+
+def run_cases(
+    scene: str, cases: dict[str, dict[str, Any]], size: tuple[int, int], ref_spp: int | None,
+    quiet: bool,
+) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, Any]]:
+    """Render every case and compare it with the scene's reference.
+
+    Returns the reference, the images and a JSON-ready dict of the metrics.
+
+    Examples
+    --------
+    >>> ref, imgs, res = run_cases("siemens-star", {"a": {"method": "accumulation", "spp": 1}},
+    ...                            (16, 16), None, True)
+    >>> sorted(res["cases"]["a"])[:3]
+    ['error_spectrum', 'flip', 'method']
+    """
+    s = Scene(scene)
+    ref = reference(s, size, spp=ref_spp)
+    images: dict[str, np.ndarray] = {}
+    res: dict[str, Any] = {
+        "scene": s.name, "size": list(size),
+        "reference": "exact analytic coverage" if s.exact_reference
+        else f"high-sample render ({ref_spp or 1024} spp, interleaved 2x2, scrambled Sobol')",
+        "cases": {},
+    }
+    for name, case in track(list(cases.items()), f"figure: {s.name}", quiet):
+        args = {k: v for k, v in case.items() if k != "label"}
+        img = render(s, size=size, **args)
+        images[name] = img
+        res["cases"][name] = {**args, **metrics.compare(img, ref)}
+    return ref, images, res
+
+
+def _crop(img: np.ndarray, box: tuple[float, float, float, float] | None) -> np.ndarray:
+    if box is None:
+        return img
+    h, w = img.shape[:2]
+    x0, y0, x1, y1 = box
+    return img[int(y0 * h):int(y1 * h), int(x0 * w):int(x1 * w)]
+
+
+def draw(
+    out: Path, stem: str, title: str, ref: np.ndarray, images: dict[str, np.ndarray],
+    res: dict[str, Any], cases: dict[str, dict[str, Any]],
+    crop: tuple[float, float, float, float] | None = None,
+) -> None:
+    """Write ``<stem>.png`` (panels), ``<stem>_<case>.png`` (each image) and ``<stem>.json``."""
+    n = len(images) + 1
+    fig, axes = plt.subplots(2, n, figsize=(3.2 * n, 6.6))
+    show = lambda a: imageio.linear_to_srgb(np.clip(a[..., :3], 0, 1))  # noqa: E731
+    axes[0, 0].imshow(show(_crop(ref, crop)), interpolation="nearest")
+    axes[0, 0].set_title(f"reference\n({res['reference'][:38]})", fontsize=8)
+    spec_ax = axes[1, 0]
+    for k, (name, img) in enumerate(images.items(), start=1):
+        m = res["cases"][name]
+        axes[0, k].imshow(show(_crop(img, crop)), interpolation="nearest")
+        axes[0, k].set_title(
+            f"{cases[name].get('label', name)}\nrmse {m['rmse']:.4f}  visible {m['visible_rmse']:.4f}\n"
+            f"neighbour corr {m['neighbor_corr']:+.3f}  FLIP {m.get('flip', float('nan')):.4f}",
+            fontsize=8)
+        err = _crop((img[..., :3] - ref[..., :3]) @ metrics.LUMA, crop)
+        axes[1, k].imshow(err, cmap="RdBu_r", vmin=-0.25, vmax=0.25, interpolation="nearest")
+        axes[1, k].set_title("signed error (luminance, +-0.25)", fontsize=8)
+        f, p = m["error_spectrum"]["frequency"], m["error_spectrum"]["power"]
+        spec_ax.semilogy(f, p, label=name, lw=1)
+    spec_ax.set_xlabel("frequency (cycles / pixel)", fontsize=8)
+    spec_ax.set_title("radially averaged error power", fontsize=8)
+    spec_ax.legend(fontsize=7)
+    spec_ax.tick_params(labelsize=7)
+    for ax in axes.ravel():
+        if ax is not spec_ax:
+            ax.set_xticks([])
+            ax.set_yticks([])
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    with atomic_path(out / f"{stem}.png") as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    imageio.save_png(out / f"{stem}_reference.png", ref)
+    for name, img in images.items():
+        imageio.save_png(out / f"{stem}_{name}.png", img)
+    with atomic_path(out / f"{stem}.json") as tmp:
+        tmp.write_text(json.dumps(res, indent=2))
