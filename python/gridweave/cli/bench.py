@@ -17,6 +17,8 @@ BENCHES: dict[str, tuple[str, str, str]] = {
                  "blue-noise and fpo generation against a SciPy Voronoi Lloyd loop"),
     "periodogram": ("gridweave.bench_suite", "periodogram_bench",
                     "matrix-product periodogram against a direct per-frequency loop"),
+    "raster": ("gridweave.bench_raster", "raster_bench",
+               "rasterizer methods at 16 spp on star-triangles 1024x1024, and llvmpipe (moderngl)"),
 }
 
 

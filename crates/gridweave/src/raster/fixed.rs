@@ -31,6 +31,7 @@ pub(crate) struct Setup {
     pub y1: f64,
     /// Depth weights: z = Σ_k (E_k − bias_k) · zw_k.
     pub zw: [f64; 3],
+    zmin: f64,
     pub color: [f32; 4],
 }
 
@@ -66,6 +67,7 @@ impl Setup {
             y0: v[0][1].min(v[1][1]).min(v[2][1]),
             y1: v[0][1].max(v[1][1]).max(v[2][1]),
             zw: [0.0; 3],
+            zmin: v[0][2].min(v[1][2]).min(v[2][2]),
             color: t.color,
         };
         for k in 0..3 {
@@ -85,6 +87,12 @@ impl Setup {
             s.zw[k] = v[(k + 2) % 3][2] / area;
         }
         Some(s)
+    }
+
+    /// Smallest vertex depth: no point of the triangle is nearer.
+    #[inline]
+    pub fn zmin(&self) -> f64 {
+        self.zmin
     }
 
     /// Inside test at fixed-point (x, y).

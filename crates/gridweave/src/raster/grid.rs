@@ -15,6 +15,9 @@ use rayon::prelude::*;
 
 /// Low-resolution rows per bin.
 const BAND: usize = 16;
+/// Bounding boxes at most this many samples wide are scanned sample by sample (cheaper
+/// than finding the spans of a few samples).
+const NARROW: usize = 32;
 /// No triangle: the background.
 const NONE: u32 = u32::MAX;
 
@@ -162,6 +165,42 @@ impl GridRenderer for GridRaster<'_> {
                 };
                 for e in bin {
                     let s = &tris[e.t as usize];
+                    if e.a1 - e.a0 <= NARROW {
+                        // small triangles: test every sample of the bounding box, branch-free
+                        for b in e.b0..e.b1 {
+                            let y = yf[b];
+                            let ey = [
+                                s.b[0] * y + s.c[0],
+                                s.b[1] * y + s.c[1],
+                                s.b[2] * y + s.c[2],
+                            ];
+                            let r = (b - k * BAND) * w;
+                            let xs = &xf[e.a0..e.a1];
+                            if flat {
+                                let row = &mut idx[r + e.a0..r + e.a1];
+                                for (slot, &x) in row.iter_mut().zip(xs) {
+                                    let inside = (s.a[0] * x + ey[0] > 0.0)
+                                        & (s.a[1] * x + ey[1] > 0.0)
+                                        & (s.a[2] * x + ey[2] > 0.0);
+                                    *slot = if inside { e.t } else { *slot };
+                                }
+                            } else {
+                                for (a, &x) in (e.a0..e.a1).zip(xs) {
+                                    let inside = (s.a[0] * x + ey[0] > 0.0)
+                                        & (s.a[1] * x + ey[1] > 0.0)
+                                        & (s.a[2] * x + ey[2] > 0.0);
+                                    if inside {
+                                        let z = s.depth(x, y);
+                                        if z < zb[r + a] {
+                                            zb[r + a] = z;
+                                            idx[r + a] = e.t;
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                        continue;
+                    }
                     for b in e.b0..e.b1 {
                         let y = yf[b];
                         let (mut lo, mut hi) = (e.a0, e.a1);

@@ -72,7 +72,6 @@ impl<'a> SampleRaster<'a> {
             let b = ((hi / CELL) as usize).min(n - 1);
             Some((a, b))
         };
-        let mut count = vec![0u32; cols * rows + 1];
         let ranges: Vec<Option<(usize, usize, usize, usize)>> = boxes
             .iter()
             .map(
@@ -82,28 +81,50 @@ impl<'a> SampleRaster<'a> {
                 },
             )
             .collect();
-        for &(x0, x1, y0, y1) in ranges.iter().flatten() {
-            for cy in y0..=y1 {
-                for cx in x0..=x1 {
-                    count[cy * cols + cx + 1] += 1;
-                }
-            }
-        }
-        for c in 0..cols * rows {
-            count[c + 1] += count[c];
-        }
-        let mut fill = count.clone();
-        let mut list = vec![0u32; count[cols * rows] as usize];
+        let mut cells: Vec<Vec<u32>> = vec![Vec::new(); cols * rows];
         for (i, r) in ranges.iter().enumerate() {
             if let Some((x0, x1, y0, y1)) = *r {
                 for cy in y0..=y1 {
                     for cx in x0..=x1 {
-                        let c = cy * cols + cx;
-                        list[fill[c] as usize] = i as u32;
-                        fill[c] += 1;
+                        cells[cy * cols + cx].push(i as u32);
                     }
                 }
             }
+        }
+        if let Items::Fixed(tris) = &items {
+            let flat = scene.is_flat();
+            for (c, list) in cells.iter_mut().enumerate() {
+                let (cx, cy) = ((c % cols) as f64, (c / cols) as f64);
+                let rect = [
+                    cx * CELL * SUBPIXEL,
+                    cy * CELL * SUBPIXEL,
+                    (cx + 1.0) * CELL * SUBPIXEL,
+                    (cy + 1.0) * CELL * SUBPIXEL,
+                ];
+                list.retain(|&i| overlaps(&tris[i as usize], rect));
+                if flat {
+                    // painter's order: whatever lies under the topmost triangle that covers
+                    // the whole cell is never seen in it
+                    if let Some(k) = list.iter().rposition(|&i| covers(&tris[i as usize], rect)) {
+                        list.drain(..k);
+                    }
+                } else {
+                    // nearest first, so the search can stop once no candidate can be nearer
+                    list.sort_by(|&a, &b| {
+                        tris[a as usize]
+                            .zmin()
+                            .total_cmp(&tris[b as usize].zmin())
+                            .then(a.cmp(&b))
+                    });
+                }
+            }
+        }
+        let mut start = Vec::with_capacity(cols * rows + 1);
+        let mut list = Vec::new();
+        start.push(0u32);
+        for c in &cells {
+            list.extend_from_slice(c);
+            start.push(list.len() as u32);
         }
         Ok(SampleRaster {
             scene,
@@ -111,7 +132,7 @@ impl<'a> SampleRaster<'a> {
             items,
             cols,
             rows,
-            start: count,
+            start,
             list,
         })
     }
@@ -148,17 +169,22 @@ impl SampleRenderer for SampleRaster<'_> {
                     }
                     self.scene.background
                 } else {
-                    let mut best = (f64::INFINITY, self.scene.background);
+                    // candidates sorted by their nearest vertex depth; ties of depth go to the
+                    // earlier triangle in draw order, as in the grid renderer's z-test
+                    let mut best = (f64::INFINITY, u32::MAX, self.scene.background);
                     for &i in cands {
                         let t = &tris[i as usize];
+                        if t.zmin() - 1e-9 > best.0 {
+                            break;
+                        }
                         if hit(t) {
                             let z = t.depth(fx, fy);
-                            if z < best.0 {
-                                best = (z, t.color);
+                            if z < best.0 || (z == best.0 && i < best.1) {
+                                best = (z, i, t.color);
                             }
                         }
                     }
-                    best.1
+                    best.2
                 }
             }
             Items::Swept(pairs) => {
@@ -207,6 +233,27 @@ impl SampleRenderer for SampleRaster<'_> {
             }
         }
     }
+}
+
+/// Whether a set-up triangle meets the closed fixed-point rectangle [x0, y0, x1, y1]
+/// (separating axes: the box's two and the three edge normals).
+fn overlaps(t: &Setup, r: [f64; 4]) -> bool {
+    if t.x1 < r[0] || t.x0 > r[2] || t.y1 < r[1] || t.y0 > r[3] {
+        return false;
+    }
+    (0..3).all(|k| {
+        let best_x = if t.a[k] > 0.0 { r[2] } else { r[0] };
+        let best_y = if t.b[k] > 0.0 { r[3] } else { r[1] };
+        t.a[k] * best_x + t.b[k] * best_y + t.c[k] > 0.0
+    })
+}
+
+/// Whether every point of the closed rectangle is inside the triangle (its corners are:
+/// the edge functions are affine).
+fn covers(t: &Setup, r: [f64; 4]) -> bool {
+    [[r[0], r[1]], [r[2], r[1]], [r[0], r[3]], [r[2], r[3]]]
+        .iter()
+        .all(|p| t.inside(p[0], p[1]))
 }
 
 /// Conservative pixel bounding box [x0, y0, x1, y1] of triangle `t` of `o` over the whole
