@@ -2,6 +2,7 @@
 use super::grid::GridRaster;
 use super::sample::SampleRaster;
 use super::scene::Scene;
+
 use crate::error::{invalid, Result};
 use crate::interleave::{render_grids, render_samples, Filter};
 use crate::layout::{Layout, Method};
@@ -43,6 +44,10 @@ impl Default for RenderOptions {
     }
 }
 
+/// Largest working memory a render may need (grid images held at once plus the image), in
+/// bytes: 4 GiB.
+pub const MAX_RENDER_BYTES: u64 = 4 << 30;
+
 /// Renders `scene`: accumulation and interleaved through the grid scan converter and the
 /// interleaver, independent sample by sample. Returns H × W × 4 linear RGBA.
 pub fn render(scene: &Scene, o: &RenderOptions) -> Result<Vec<f32>> {
@@ -51,6 +56,24 @@ pub fn render(scene: &Scene, o: &RenderOptions) -> Result<Vec<f32>> {
         .unwrap_or_else(|| scene.sample_dims())
         .max(scene.sample_dims());
     let layout = Layout::for_method(o.method, o.kind, o.spp, dims, o.tile, o.size, o.seed)?;
+    let px = (o.size[0] * o.size[1]) as u64;
+    let held = layout
+        .grids()
+        .iter()
+        .map(|g| g.len() as u64)
+        .max()
+        .unwrap_or(0)
+        * layout.grids().len().min(crate::interleave::GRID_BATCH) as u64
+        * 16;
+    let need = held + px * 20;
+    if need > MAX_RENDER_BYTES {
+        return Err(crate::Error::TooLarge(format!(
+            "this render would need about {:.1} GiB of memory, more than the limit of {} GiB; \
+             use a smaller image, fewer samples per pixel or a larger tile",
+            need as f64 / (1u64 << 30) as f64,
+            MAX_RENDER_BYTES >> 30
+        )));
+    }
     if layout.is_per_pixel() {
         if o.filter != Filter::Box {
             return Err(invalid(

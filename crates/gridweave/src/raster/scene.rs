@@ -419,7 +419,7 @@ impl Projector {
                 *c *= k;
             }
         }
-        let mut poly: Vec<[f64; 3]> = Vec::with_capacity(9);
+        let mut poly = Poly::default();
         match &self.cam {
             None => {
                 let s = self.flat_scale;
@@ -441,7 +441,7 @@ impl Projector {
                 if clipped.len() < 3 {
                     return;
                 }
-                for v in clipped {
+                for &v in clipped.as_slice() {
                     // thin lens: seen from lens point L, a point at depth z lands where the
                     // chief ray through its focal-plane image does: shift L·(1/focus − 1/z)
                     let z = v[2];
@@ -461,6 +461,7 @@ impl Projector {
         if poly.len() < 3 {
             return;
         }
+        let poly = poly.as_slice();
         let to32 = |p: [f64; 3]| [p[0] as f32, p[1] as f32, p[2] as f32];
         for k in 1..poly.len() - 1 {
             let tri = [to32(poly[0]), to32(poly[k]), to32(poly[k + 1])];
@@ -473,28 +474,89 @@ impl Projector {
     }
 }
 
-/// Sutherland–Hodgman clip of a camera-space polygon to z ≥ near.
-fn clip_near(poly: &[[f64; 3]], near: f64) -> Vec<[f64; 3]> {
-    if poly.iter().all(|v| v[2] >= near) {
-        return poly.to_vec();
+/// A convex polygon of at most 12 vertices on the stack: a triangle clipped by the near
+/// plane and the four guard-band sides has at most 8.
+#[derive(Clone, Copy)]
+struct Poly {
+    n: usize,
+    v: [[f64; 3]; 12],
+}
+
+impl Default for Poly {
+    fn default() -> Self {
+        Poly {
+            n: 0,
+            v: [[0.0; 3]; 12],
+        }
     }
-    clip_plane(poly, |v| v[2] - near)
+}
+
+impl Poly {
+    #[inline]
+    fn push(&mut self, p: [f64; 3]) {
+        if self.n < self.v.len() {
+            self.v[self.n] = p;
+            self.n += 1;
+        }
+    }
+    #[inline]
+    fn len(&self) -> usize {
+        self.n
+    }
+    #[inline]
+    fn as_slice(&self) -> &[[f64; 3]] {
+        &self.v[..self.n]
+    }
+    /// Keeps the part where `f ≥ 0` (f affine), as [`clip_plane`] does.
+    fn clip(&self, f: impl Fn(&[f64; 3]) -> f64) -> Poly {
+        let mut out = Poly::default();
+        let n = self.n;
+        for i in 0..n {
+            let a = self.v[i];
+            let b = self.v[(i + 1) % n];
+            let (fa, fb) = (f(&a), f(&b));
+            if fa >= 0.0 {
+                out.push(a);
+            }
+            if (fa >= 0.0) != (fb >= 0.0) {
+                let s = fa / (fa - fb);
+                out.push([
+                    a[0] + s * (b[0] - a[0]),
+                    a[1] + s * (b[1] - a[1]),
+                    a[2] + s * (b[2] - a[2]),
+                ]);
+            }
+        }
+        out
+    }
+}
+
+/// Sutherland–Hodgman clip of a camera-space triangle to z ≥ near.
+fn clip_near(tri: &[[f64; 3]; 3], near: f64) -> Poly {
+    let mut p = Poly::default();
+    for &v in tri {
+        p.push(v);
+    }
+    if tri.iter().all(|v| v[2] >= near) {
+        return p;
+    }
+    p.clip(|v| v[2] - near)
 }
 
 /// Clips a screen polygon to the guard band [−GUARD, W + GUARD] × [−GUARD, H + GUARD].
-fn clip_guard(poly: Vec<[f64; 3]>, size: [f64; 2]) -> Vec<[f64; 3]> {
+fn clip_guard(poly: Poly, size: [f64; 2]) -> Poly {
     let (lo, hx, hy) = (-GUARD, size[0] + GUARD, size[1] + GUARD);
     if poly
+        .as_slice()
         .iter()
         .all(|v| v[0] >= lo && v[0] <= hx && v[1] >= lo && v[1] <= hy)
     {
         return poly;
     }
-    let mut p = poly;
-    p = clip_plane(&p, |v| v[0] - lo);
-    p = clip_plane(&p, |v| hx - v[0]);
-    p = clip_plane(&p, |v| v[1] - lo);
-    clip_plane(&p, |v| hy - v[1])
+    poly.clip(|v| v[0] - lo)
+        .clip(|v| hx - v[0])
+        .clip(|v| v[1] - lo)
+        .clip(|v| hy - v[1])
 }
 
 /// Keeps the part of a convex polygon where `f ≥ 0` (f affine).
