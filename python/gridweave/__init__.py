@@ -16,6 +16,8 @@ Examples
 from gridweave import analysis, patterns
 from gridweave.errors import Error, FormatError, UsageError
 from gridweave.layout import Layout
+from gridweave.render import Scene, reference, render
 
 __all__ = ["Error", "FormatError", "Layout", "UsageError", "analysis", "patterns"]
+__all__ += ["Scene", "reference", "render"]
 __version__ = "0.1.0"

@@ -119,18 +119,43 @@ def llvmpipe_accumulation(scene: Scene, size: tuple[int, int], jitter: np.ndarra
         ctx.release()
 
 
+def _load() -> float:
+    try:
+        import os
+
+        return float(os.getloadavg()[0])
+    except OSError:
+        return float("nan")
+
+
 def raster_bench(quick: bool = False) -> dict[str, Any]:
     """The rasterizer benchmark (see the module docstring)."""
     size = (256, 256) if quick else (1024, 1024)
-    spp, repeat = 16, 1 if quick else 3
+    spp, repeat = 16, 1 if quick else 5
     scene = Scene(SCENE)
-    t_acc, img_acc = _best(lambda: render(scene, "accumulation", spp=spp, size=size), repeat)
-    t_int, _ = _best(lambda: render(scene, "interleaved", spp=spp, tile=2, size=size), repeat)
-    t_ind, _ = _best(lambda: render(scene, "independent", spp=spp, size=size), repeat)
-    parts = [_native.time_render_parts(scene.native, "interleaved", "blue-noise", spp, 2.0, size, 0)
-             for _ in range(repeat)]
-    t_grids = min(p[0] for p in parts)
-    t_pass = min(p[1] for p in parts)
+    # rounds alternate the methods, so a burst of load on a shared machine hits all of them;
+    # each method's best round counts
+    cases: dict[str, Callable[[], Any]] = {
+        "accumulation": lambda: render(scene, "accumulation", spp=spp, size=size),
+        "interleaved": lambda: render(scene, "interleaved", spp=spp, tile=2, size=size),
+        "independent": lambda: render(scene, "independent", spp=spp, size=size),
+        "parts": lambda: _native.time_render_parts(scene.native, "interleaved", "blue-noise", spp, 2.0,
+                                                   size, 0),
+    }
+    best = dict.fromkeys(cases, float("inf"))
+    grids_best, pass_best = float("inf"), float("inf")
+    img_acc = None
+    for _ in range(repeat):
+        for name, f in cases.items():
+            t, res = _best(f, 1)
+            best[name] = min(best[name], t)
+            if name == "accumulation":
+                img_acc = res
+            if name == "parts":
+                grids_best, pass_best = min(grids_best, res[0]), min(pass_best, res[1])
+    t_acc, t_int, t_ind = best["accumulation"], best["interleaved"], best["independent"]
+    t_grids, t_pass = grids_best, pass_best
+    assert img_acc is not None
     rows: list[dict[str, Any]] = [
         {"what": "accumulation (16 grids)", "seconds": t_acc, "over_interleaved": t_acc / t_int},
         {"what": "interleaved 2x2 (64 grids)", "seconds": t_int, "over_interleaved": 1.0},
@@ -145,6 +170,7 @@ def raster_bench(quick: bool = False) -> dict[str, Any]:
         "interleaved_over_accumulation": t_int / t_acc,
         "independent_over_interleaved": t_ind / t_int,
         "independent_over_grids_alone": t_ind / t_grids,
+        "load_average_1min": _load(),
     }
     jitter = patterns.generate("blue-noise", spp, seed=0)  # the accumulation render's pattern
     try:
