@@ -159,19 +159,33 @@ impl Interleaver {
         let w = self.size[0];
         let filter = self.filter;
         let r = filter.radius();
+        let boxf = filter == Filter::Box;
+        // box filter: each grid column's pixel, once (x does not depend on the row)
+        let cols: Vec<Vec<u32>> = if boxf {
+            grids
+                .iter()
+                .map(|(g, _)| {
+                    (0..g.size[0])
+                        .map(|a| g.position(a, 0)[0].floor() as u32)
+                        .collect()
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         self.sum
             .par_chunks_mut(w * 4)
             .zip(self.weight.par_chunks_mut(w))
             .enumerate()
             .for_each(|(j, (srow, wrow))| {
+                if boxf {
+                    box_row(j, srow, wrow, grids, &cols);
+                    return;
+                }
                 let cy = j as f64 + 0.5;
                 for (g, img) in grids {
                     // Low-res rows whose samples can reach pixel row j.
-                    let (lo, hi) = if filter == Filter::Box {
-                        (j as f64, j as f64 + 1.0)
-                    } else {
-                        (cy - r, cy + r)
-                    };
+                    let (lo, hi) = (cy - r, cy + r);
                     // one row early: rounding of offset + b·spacing must not lose a sample
                     let b0 = (((lo - g.offset[1]) / g.spacing[1]).ceil() - 1.0).max(0.0) as usize;
                     for b in b0..g.size[1] {
@@ -179,31 +193,23 @@ impl Interleaver {
                         if y >= hi {
                             break;
                         }
-                        if y < lo || (filter == Filter::Box && (y.floor() as usize) != j) {
+                        if y < lo {
                             continue;
                         }
                         let row = &img[b * g.size[0] * 4..(b + 1) * g.size[0] * 4];
                         for a in 0..g.size[0] {
                             let x = g.position(a, b)[0];
                             let px = &row[a * 4..a * 4 + 4];
-                            if filter == Filter::Box {
-                                let i = x.floor() as usize;
-                                for c in 0..4 {
-                                    srow[i * 4 + c] += px[c];
-                                }
-                                wrow[i] += 1.0;
-                            } else {
-                                let i0 = (x - r - 0.5).ceil().max(0.0) as usize;
-                                let i1 = ((x + r - 0.5).floor().max(-1.0) + 1.0) as usize;
-                                for i in i0..i1.min(w) {
-                                    let wt = filter
-                                        .weight((x - (i as f64 + 0.5)) as f32, (y - cy) as f32);
-                                    if wt > 0.0 {
-                                        for c in 0..4 {
-                                            srow[i * 4 + c] += wt * px[c];
-                                        }
-                                        wrow[i] += wt;
+                            let i0 = (x - r - 0.5).ceil().max(0.0) as usize;
+                            let i1 = ((x + r - 0.5).floor().max(-1.0) + 1.0) as usize;
+                            for i in i0..i1.min(w) {
+                                let wt =
+                                    filter.weight((x - (i as f64 + 0.5)) as f32, (y - cy) as f32);
+                                if wt > 0.0 {
+                                    for c in 0..4 {
+                                        srow[i * 4 + c] += wt * px[c];
                                     }
+                                    wrow[i] += wt;
                                 }
                             }
                         }
@@ -227,6 +233,41 @@ impl Interleaver {
             }
         }
         out
+    }
+}
+
+/// Box filter, pixel row `j`: each grid row that falls into it adds its samples to the pixels
+/// of their columns (`cols[k]`: grid k's column → pixel), in grid order.
+fn box_row(
+    j: usize,
+    srow: &mut [f32],
+    wrow: &mut [f32],
+    grids: &[(&Grid, &[f32])],
+    cols: &[Vec<u32>],
+) {
+    let (lo, hi) = (j as f64, j as f64 + 1.0);
+    for ((g, img), col) in grids.iter().zip(cols) {
+        // one row early: rounding of offset + b·spacing must not lose a sample
+        let b0 = (((lo - g.offset[1]) / g.spacing[1]).ceil() - 1.0).max(0.0) as usize;
+        for b in b0..g.size[1] {
+            let y = g.position(0, b)[1];
+            if y >= hi {
+                break;
+            }
+            if y < lo || (y.floor() as usize) != j {
+                continue;
+            }
+            let row = &img[b * g.size[0] * 4..(b + 1) * g.size[0] * 4];
+            for (px, &i) in row.chunks_exact(4).zip(col) {
+                let i = i as usize;
+                let d = &mut srow[i * 4..i * 4 + 4];
+                d[0] += px[0];
+                d[1] += px[1];
+                d[2] += px[2];
+                d[3] += px[3];
+                wrow[i] += 1.0;
+            }
+        }
     }
 }
 

@@ -32,9 +32,14 @@ def make(out: Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:
     ['checkerboard', 'siemens-star']
     """
     size = (128, 128) if quick else (512, 512)
+    # The images shown use seed 1; the numbers are also averaged over 2 (quick) or 8 seeds.
+    # (Seed 0 of the 16-point blue-noise basis relaxes into a lattice of period one pixel:
+    # every pixel of the 2 x 2 tile then gets the same sub-pattern, i.e. an accumulation
+    # buffer with a worse pattern. See docs/raster.md.)
+    seeds = (1, 2) if quick else tuple(range(1, 9))
     results: dict[str, Any] = {}
     for scene, crop in SCENES.items():
-        ref, images, res = run_cases(scene, CASES, size, None, quiet)
+        ref, images, res = run_cases(scene, CASES, size, None, quiet, seeds)
         draw(out, f"fig2_{scene}", f"Figure 2: {scene}, {size[0]}x{size[1]}, 4 spp", ref, images, res, CASES,
              crop)
         results[scene] = res

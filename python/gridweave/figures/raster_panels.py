@@ -22,18 +22,20 @@ from gridweave.render import Scene, reference, render  # noqa: E402
 
 def run_cases(
     scene: str, cases: dict[str, dict[str, Any]], size: tuple[int, int], ref_spp: int | None,
-    quiet: bool,
+    quiet: bool, seeds: tuple[int, ...] = (0,),
 ) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, Any]]:
-    """Render every case and compare it with the scene's reference.
+    """Render every case with each seed and compare it with the scene's reference.
 
-    Returns the reference, the images and a JSON-ready dict of the metrics.
+    Returns the reference, the images of the first seed (the ones shown) and a JSON-ready dict:
+    per case the metrics of the shown image and, over all seeds, the mean and standard error
+    of ``rmse``, ``visible_rmse``, ``neighbor_corr`` and ``flip``.
 
     Examples
     --------
     >>> ref, imgs, res = run_cases("siemens-star", {"a": {"method": "accumulation", "spp": 1}},
-    ...                            (16, 16), None, True)
-    >>> sorted(res["cases"]["a"])[:3]
-    ['error_spectrum', 'flip', 'method']
+    ...                            (16, 16), None, True, seeds=(0, 1))
+    >>> res["cases"]["a"]["seeds"], sorted(res["cases"]["a"]["over_seeds"])[:2]
+    ([0, 1], ['flip', 'neighbor_corr'])
     """
     s = Scene(scene)
     ref = reference(s, size, spp=ref_spp)
@@ -44,11 +46,25 @@ def run_cases(
         else f"high-sample render ({ref_spp or 1024} spp, interleaved 2x2, scrambled Sobol')",
         "cases": {},
     }
-    for name, case in track(list(cases.items()), f"figure: {s.name}", quiet):
-        args = {k: v for k, v in case.items() if k != "label"}
-        img = render(s, size=size, **args)
-        images[name] = img
-        res["cases"][name] = {**args, **metrics.compare(img, ref)}
+    keys = ("rmse", "visible_rmse", "neighbor_corr", "flip")
+    work = [(name, seed) for name in cases for seed in seeds]
+    per: dict[str, list[dict[str, Any]]] = {name: [] for name in cases}
+    for name, seed in track(work, f"figure: {s.name}", quiet):
+        args = {k: v for k, v in cases[name].items() if k != "label"}
+        img = render(s, size=size, seed=seed, **args)
+        m = metrics.compare(img, ref)
+        per[name].append(m)
+        if seed == seeds[0]:
+            images[name] = img
+            res["cases"][name] = {**args, "seed": seed, **m}
+    for name, ms in per.items():
+        vals = {k: np.array([m[k] for m in ms], dtype=np.float64) for k in keys}
+        res["cases"][name]["seeds"] = list(seeds)
+        res["cases"][name]["over_seeds"] = {
+            k: {"mean": float(v.mean()),
+                "se": float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else float("nan")}
+            for k, v in vals.items()
+        }
     return ref, images, res
 
 
@@ -67,17 +83,22 @@ def draw(
 ) -> None:
     """Write ``<stem>.png`` (panels), ``<stem>_<case>.png`` (each image) and ``<stem>.json``."""
     n = len(images) + 1
-    fig, axes = plt.subplots(2, n, figsize=(3.2 * n, 6.6))
+    fig, axes = plt.subplots(2, n, figsize=(3.4 * n, 7.2))
     show = lambda a: imageio.linear_to_srgb(np.clip(a[..., :3], 0, 1))  # noqa: E731
     axes[0, 0].imshow(show(_crop(ref, crop)), interpolation="nearest")
-    axes[0, 0].set_title(f"reference\n({res['reference'][:38]})", fontsize=8)
+    axes[0, 0].set_title("reference\n" + res["reference"].replace(" (", "\n("), fontsize=8)
     spec_ax = axes[1, 0]
     for k, (name, img) in enumerate(images.items(), start=1):
         m = res["cases"][name]
         axes[0, k].imshow(show(_crop(img, crop)), interpolation="nearest")
+        o = m["over_seeds"]
+        over = ""
+        if len(m["seeds"]) > 1:
+            over = (f"\nmean of {len(m['seeds'])} seeds: visible {o['visible_rmse']['mean']:.4f}, "
+                    f"corr {o['neighbor_corr']['mean']:+.3f}")
         axes[0, k].set_title(
             f"{cases[name].get('label', name)}\nrmse {m['rmse']:.4f}  visible {m['visible_rmse']:.4f}\n"
-            f"neighbour corr {m['neighbor_corr']:+.3f}  FLIP {m.get('flip', float('nan')):.4f}",
+            f"neighbour corr {m['neighbor_corr']:+.3f}  FLIP {m.get('flip', float('nan')):.4f}{over}",
             fontsize=8)
         err = _crop((img[..., :3] - ref[..., :3]) @ metrics.LUMA, crop)
         axes[1, k].imshow(err, cmap="RdBu_r", vmin=-0.25, vmax=0.25, interpolation="nearest")
