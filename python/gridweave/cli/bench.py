@@ -19,6 +19,8 @@ BENCHES: dict[str, tuple[str, str, str]] = {
                     "matrix-product periodogram against a direct per-frequency loop"),
     "raster": ("gridweave.bench_raster", "raster_bench",
                "rasterizer methods at 16 spp on star-triangles 1024x1024, and llvmpipe (moderngl)"),
+    "interchange": ("gridweave.bench_product", "interchange_bench", "point-set formats: utk .bin against text"),
+    "export": ("gridweave.bench_product", "export_bench", "tile export in every shader/texture format"),
 }
 
 
@@ -29,6 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("what", choices=[*BENCHES, "all"])
     p.add_argument("--json", action="store_true")
     p.add_argument("--quick", action="store_true", help="smaller sizes")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
@@ -65,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
 
     out: dict[str, Any] = {"machine": machine()}
     names = list(BENCHES) if args.what == "all" else [args.what]
-    for name in track(names, "benchmarks", quiet=args.json):
+    for name in track(names, "benchmarks", quiet=args.json or args.quiet):
         module, func, _ = BENCHES[name]
         out[name] = getattr(importlib.import_module(module), func)(quick=args.quick)
     if args.json:
