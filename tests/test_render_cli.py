@@ -67,3 +67,18 @@ def test_bad_input_one_line_exit_code_no_output(tmp_path, args, code, msg):
     assert "Traceback" not in r.stderr
     assert not out.exists() and not met.exists()
     assert not any(p.name.startswith(".out") for p in tmp_path.iterdir())
+
+
+def test_bench_raster_quick_reports_every_row():
+    r = subprocess.run([sys.executable, "-m", "gridweave.cli", "bench", "raster", "--quick", "--json"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout)["raster"]
+    whats = [row["what"] for row in res["rows"]]
+    assert len(whats) == 6 and whats[0].startswith("accumulation") and "llvmpipe" in whats[-1]
+    assert all(row["seconds"] > 0 for row in res["rows"][:5])
+    if isinstance(res.get("llvmpipe"), str):
+        assert res["llvmpipe"].startswith("skipped")
+    else:
+        # llvmpipe drew the same triangles with the same jitter as our accumulation buffer
+        assert res["llvmpipe_rmse_vs_gridweave_accumulation"] < 0.02
