@@ -13,7 +13,12 @@ pub struct PyLayout {
 #[pymethods]
 impl PyLayout {
     #[new]
-    fn new(py: Python<'_>, points: PyReadonlyArray2<'_, f64>, tile: (f64, f64), size: (i64, i64)) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        points: PyReadonlyArray2<'_, f64>,
+        tile: (f64, f64),
+        size: (i64, i64),
+    ) -> PyResult<Self> {
         let (v, d) = rows(&points);
         let p = BasisPattern::new(v, d).map_err(to_py)?;
         let t = Tile::new(tile.0, tile.1).map_err(to_py)?;
@@ -39,8 +44,9 @@ impl PyLayout {
         let spp = count("samples per pixel", spp, 1)?;
         let dims = count("dims", dims, 2)?;
         let size = [count("width", size.0, 1)?, count("height", size.1, 1)?];
-        let inner =
-            py.detach(|| Layout::for_method(method, kind, spp, dims, tile, size, seed)).map_err(to_py)?;
+        let inner = py
+            .detach(|| Layout::for_method(method, kind, spp, dims, tile, size, seed))
+            .map_err(to_py)?;
         Ok(PyLayout { inner })
     }
 
@@ -71,11 +77,18 @@ impl PyLayout {
     fn grids<'py>(
         &self,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray2<i64>>,
+        Bound<'py, PyArray2<f64>>,
+    )> {
         let g = self.inner.grids();
         let d = self.inner.pattern().dims() - 2;
         let off: Vec<f64> = g.iter().flat_map(|g| g.offset).collect();
-        let sz: Vec<i64> = g.iter().flat_map(|g| [g.size[0] as i64, g.size[1] as i64]).collect();
+        let sz: Vec<i64> = g
+            .iter()
+            .flat_map(|g| [g.size[0] as i64, g.size[1] as i64])
+            .collect();
         let ex: Vec<f64> = g.iter().flat_map(|g| g.extra.clone()).collect();
         Ok((array2(py, off, 2)?, array2(py, sz, 2)?, array2(py, ex, d)?))
     }
@@ -94,10 +107,18 @@ impl PyLayout {
         let d = self.inner.pattern().dims() - 2;
         let s = py.detach(|| self.inner.samples());
         let pos: Vec<f64> = s.iter().flat_map(|s| s.position).collect();
-        let pix: Vec<i64> = s.iter().flat_map(|s| [s.pixel[0] as i64, s.pixel[1] as i64]).collect();
+        let pix: Vec<i64> = s
+            .iter()
+            .flat_map(|s| [s.pixel[0] as i64, s.pixel[1] as i64])
+            .collect();
         let grid: Vec<i64> = s.iter().map(|s| s.grid as i64).collect();
         let ex: Vec<f64> = s.iter().flat_map(|s| s.extra.clone()).collect();
-        Ok((array2(py, pos, 2)?, array2(py, pix, 2)?, grid.into_pyarray(py), array2(py, ex, d)?))
+        Ok((
+            array2(py, pos, 2)?,
+            array2(py, pix, 2)?,
+            grid.into_pyarray(py),
+            array2(py, ex, d)?,
+        ))
     }
 
     /// Per-pixel sample counts, (H, W) uint32.

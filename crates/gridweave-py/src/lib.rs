@@ -15,7 +15,9 @@ pub(crate) fn to_py(e: gridweave::Error) -> PyErr {
 /// A count from Python (which may be negative) as usize, with a clear message.
 pub(crate) fn count(name: &str, v: i64, min: i64) -> PyResult<usize> {
     if v < min {
-        return Err(PyValueError::new_err(format!("{name} must be at least {min}, got {v}")));
+        return Err(PyValueError::new_err(format!(
+            "{name} must be at least {min}, got {v}"
+        )));
     }
     Ok(v as usize)
 }
@@ -27,7 +29,11 @@ pub(crate) fn rows(a: &PyReadonlyArray2<'_, f64>) -> (Vec<f64>, usize) {
 }
 
 /// An (n, d) array from row-major values.
-pub(crate) fn array2<'py, T: Element>(py: Python<'py>, v: Vec<T>, d: usize) -> PyResult<Bound<'py, PyArray2<T>>> {
+pub(crate) fn array2<'py, T: Element>(
+    py: Python<'py>,
+    v: Vec<T>,
+    d: usize,
+) -> PyResult<Bound<'py, PyArray2<T>>> {
     let n = if d == 0 { 0 } else { v.len() / d };
     v.into_pyarray(py).reshape([n, d])
 }

@@ -16,7 +16,13 @@ fn generate_pattern<'py>(
     randomize: bool,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let kind: PatternKind = kind.parse().map_err(to_py)?;
-    let spec = PatternSpec { kind, n: count("n", n, 1)?, dims: count("dims", dims, 2)?, seed, randomize };
+    let spec = PatternSpec {
+        kind,
+        n: count("n", n, 1)?,
+        dims: count("dims", dims, 2)?,
+        seed,
+        randomize,
+    };
     let p = py.detach(|| spec.generate()).map_err(to_py)?;
     array2(py, p.as_slice().to_vec(), p.dims())
 }
@@ -35,7 +41,9 @@ fn nearest_distances<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let (v, d) = rows(&points);
     let dims = count("dims", dims, 1)?;
-    let nn = py.detach(|| measure::nearest_distances(&v, d, dims)).map_err(to_py)?;
+    let nn = py
+        .detach(|| measure::nearest_distances(&v, d, dims))
+        .map_err(to_py)?;
     Ok(array1(py, nn))
 }
 

@@ -23,8 +23,19 @@ fn patterns(c: &mut Criterion) {
         }
     }
     g.finish();
-    let l = Layout::for_method(Method::Interleaved, PatternKind::BlueNoise, 16, 2, 2.0, [1024, 1024], 0).unwrap();
-    c.bench_function("interleave/1024x1024x16spp", |b| b.iter(|| black_box(render_grids(&l, &Flat, Filter::Box).unwrap())));
+    let l = Layout::for_method(
+        Method::Interleaved,
+        PatternKind::BlueNoise,
+        16,
+        2,
+        2.0,
+        [1024, 1024],
+        0,
+    )
+    .unwrap();
+    c.bench_function("interleave/1024x1024x16spp", |b| {
+        b.iter(|| black_box(render_grids(&l, &Flat, Filter::Box).unwrap()))
+    });
 }
 
 criterion_group!(benches, patterns);

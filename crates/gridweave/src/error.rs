@@ -10,6 +10,9 @@ pub enum Error {
     /// A buffer would be larger than the documented limit.
     #[error("{0}")]
     TooLarge(String),
+    /// A rendering backend (the GPU through wgpu) is unavailable or failed.
+    #[error("{0}")]
+    Backend(String),
 }
 
 /// Result type of gridweave.

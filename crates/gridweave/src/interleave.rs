@@ -33,20 +33,25 @@ impl Filter {
             Filter::Tent { radius } | Filter::Gaussian { radius, .. } => radius,
         }
     }
-    /// Separable weight of an offset from the pixel centre.
+    /// Separable weight of an offset from the pixel centre: `factor(dx) · factor(dy)`.
     #[inline]
     fn weight(&self, dx: f32, dy: f32) -> f32 {
+        self.factor(dx) * self.factor(dy)
+    }
+    /// One-dimensional factor of the separable weight at offset `t` pixels (1 for the box).
+    /// The GPU interleaver takes these factors from here so its weights are the CPU's.
+    #[inline]
+    pub fn factor(&self, t: f32) -> f32 {
         match *self {
             Filter::Box => 1.0,
-            Filter::Tent { radius } => {
-                let r = radius as f32;
-                (1.0 - dx.abs() / r).max(0.0) * (1.0 - dy.abs() / r).max(0.0)
-            }
+            Filter::Tent { radius } => (1.0 - t.abs() / radius as f32).max(0.0),
             Filter::Gaussian { sigma, radius } => {
                 let s = sigma as f32;
-                let r = radius as f32;
-                let g = |t: f32| if t.abs() >= r { 0.0 } else { (-0.5 * t * t / (s * s)).exp() };
-                g(dx) * g(dy)
+                if t.abs() >= radius as f32 {
+                    0.0
+                } else {
+                    (-0.5 * t * t / (s * s)).exp()
+                }
             }
         }
     }
@@ -62,7 +67,9 @@ impl Filter {
         if ok {
             Ok(())
         } else {
-            Err(invalid(format!("invalid filter {self:?}: radius must be ≥ 0.5 and sigma > 0")))
+            Err(invalid(format!(
+                "invalid filter {self:?}: radius must be ≥ 0.5 and sigma > 0"
+            )))
         }
     }
 }
@@ -74,15 +81,21 @@ impl FromStr for Filter {
         let parts: Vec<&str> = s.trim().split(':').collect();
         let num = |i: usize, default: f64| -> Result<f64> {
             parts.get(i).map_or(Ok(default), |v| {
-                v.parse::<f64>().map_err(|_| invalid(format!("filter parameter '{v}' is not a number")))
+                v.parse::<f64>()
+                    .map_err(|_| invalid(format!("filter parameter '{v}' is not a number")))
             })
         };
         let f = match parts[0].to_ascii_lowercase().as_str() {
             "box" if parts.len() == 1 => Filter::Box,
-            "tent" | "triangle" => Filter::Tent { radius: num(1, 1.0)? },
+            "tent" | "triangle" => Filter::Tent {
+                radius: num(1, 1.0)?,
+            },
             "gaussian" | "gauss" => {
                 let sigma = num(1, 0.5)?;
-                Filter::Gaussian { sigma, radius: num(2, 3.0 * sigma)?.max(0.5) }
+                Filter::Gaussian {
+                    sigma,
+                    radius: num(2, 3.0 * sigma)?.max(0.5),
+                }
             }
             _ => {
                 return Err(invalid(format!(
@@ -116,7 +129,12 @@ impl Interleaver {
                 "image size {w} × {h} must be between 1 × 1 and {MAX_PIXELS} pixels"
             )));
         }
-        Ok(Interleaver { size, filter, sum: vec![0.0; w * h * 4], weight: vec![0.0; w * h] })
+        Ok(Interleaver {
+            size,
+            filter,
+            sum: vec![0.0; w * h * 4],
+            weight: vec![0.0; w * h],
+        })
     }
 
     /// Adds one grid's low-resolution image (`grid.size` RGBA pixels, row-major).
@@ -177,7 +195,8 @@ impl Interleaver {
                                 let i0 = (x - r - 0.5).ceil().max(0.0) as usize;
                                 let i1 = ((x + r - 0.5).floor().max(-1.0) + 1.0) as usize;
                                 for i in i0..i1.min(w) {
-                                    let wt = filter.weight((x - (i as f64 + 0.5)) as f32, (y - cy) as f32);
+                                    let wt = filter
+                                        .weight((x - (i as f64 + 0.5)) as f32, (y - cy) as f32);
                                     if wt > 0.0 {
                                         for c in 0..4 {
                                             srow[i * 4 + c] += wt * px[c];
@@ -216,9 +235,15 @@ pub const GRID_BATCH: usize = 64;
 
 /// Renders a tiled layout: grids are rendered in parallel batches and interleaved in grid
 /// order. Returns the H × W × 4 image.
-pub fn render_grids(layout: &Layout, renderer: &dyn GridRenderer, filter: Filter) -> Result<Vec<f32>> {
+pub fn render_grids(
+    layout: &Layout,
+    renderer: &dyn GridRenderer,
+    filter: Filter,
+) -> Result<Vec<f32>> {
     if layout.is_per_pixel() {
-        return Err(invalid("a per-pixel (independent) layout has no grids; use render_samples"));
+        return Err(invalid(
+            "a per-pixel (independent) layout has no grids; use render_samples",
+        ));
     }
     let mut il = Interleaver::new(layout.size(), filter)?;
     for batch in layout.grids().chunks(GRID_BATCH) {
@@ -229,7 +254,11 @@ pub fn render_grids(layout: &Layout, renderer: &dyn GridRenderer, filter: Filter
                 renderer.render_grid(g, &mut img).map(|_| img)
             })
             .collect::<Result<_>>()?;
-        let pairs: Vec<(&Grid, &[f32])> = batch.iter().zip(&images).map(|(g, i)| (g, i.as_slice())).collect();
+        let pairs: Vec<(&Grid, &[f32])> = batch
+            .iter()
+            .zip(&images)
+            .map(|(g, i)| (g, i.as_slice()))
+            .collect();
         il.add_grids(&pairs)?;
     }
     Ok(il.finish())

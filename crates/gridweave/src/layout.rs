@@ -25,7 +25,9 @@ impl Tile {
     pub fn new(tx: f64, ty: f64) -> Result<Self> {
         for (name, v) in [("width", tx), ("height", ty)] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(format!("the tile {name} must be a positive number, got {v}")));
+                return Err(invalid(format!(
+                    "the tile {name} must be a positive number, got {v}"
+                )));
             }
         }
         Ok(Tile { tx, ty })
@@ -53,7 +55,11 @@ pub enum Method {
 
 impl Method {
     /// Every method.
-    pub const ALL: [Method; 3] = [Method::Accumulation, Method::Interleaved, Method::Independent];
+    pub const ALL: [Method; 3] = [
+        Method::Accumulation,
+        Method::Interleaved,
+        Method::Independent,
+    ];
     /// Name used on the command line and in Python.
     pub fn name(self) -> &'static str {
         match self {
@@ -103,7 +109,10 @@ impl Grid {
     /// Position in pixels of grid sample (a, b).
     #[inline]
     pub fn position(&self, a: usize, b: usize) -> [f64; 2] {
-        [self.offset[0] + a as f64 * self.spacing[0], self.offset[1] + b as f64 * self.spacing[1]]
+        [
+            self.offset[0] + a as f64 * self.spacing[0],
+            self.offset[1] + b as f64 * self.spacing[1],
+        ]
     }
     /// Number of grid samples.
     pub fn len(&self) -> usize {
@@ -142,10 +151,16 @@ pub struct Sample {
 
 #[derive(Clone, Debug)]
 enum Arrangement {
-    Tiled { tile: Tile, grids: Vec<Grid> },
+    Tiled {
+        tile: Tile,
+        grids: Vec<Grid>,
+    },
     /// Independent sampling: pixel p uses pool[h(p) mod len] shifted by a per-pixel random
     /// toroidal (Cranley–Patterson) offset, so every pixel has its own pattern of the kind.
-    PerPixel { pool: Vec<BasisPattern>, seed: u64 },
+    PerPixel {
+        pool: Vec<BasisPattern>,
+        seed: u64,
+    },
 }
 
 /// A basis pattern on a tile over an image: its grids and each pixel's samples.
@@ -159,7 +174,9 @@ pub struct Layout {
 fn check_size(size: [usize; 2]) -> Result<()> {
     let [w, h] = size;
     if w == 0 || h == 0 {
-        return Err(invalid(format!("the image size must be at least 1 × 1, got {w} × {h}")));
+        return Err(invalid(format!(
+            "the image size must be at least 1 × 1, got {w} × {h}"
+        )));
     }
     if w.saturating_mul(h) > MAX_PIXELS {
         return Err(Error::TooLarge(format!(
@@ -191,7 +208,9 @@ impl Layout {
     pub fn new(pattern: BasisPattern, tile: Tile, size: [usize; 2]) -> Result<Self> {
         check_size(size)?;
         let tile = Tile::new(tile.tx, tile.ty)?;
-        let expected = pattern.len() as f64 * (size[0] as f64 / tile.tx + 1.0) * (size[1] as f64 / tile.ty + 1.0);
+        let expected = pattern.len() as f64
+            * (size[0] as f64 / tile.tx + 1.0)
+            * (size[1] as f64 / tile.ty + 1.0);
         if expected > MAX_SAMPLES as f64 {
             return Err(Error::TooLarge(format!(
                 "this layout would have about {expected:.3e} samples, more than the limit of {MAX_SAMPLES}"
@@ -205,12 +224,19 @@ impl Layout {
                     index: k,
                     offset,
                     spacing: [tile.tx, tile.ty],
-                    size: [count_below(offset[0], tile.tx, size[0]), count_below(offset[1], tile.ty, size[1])],
+                    size: [
+                        count_below(offset[0], tile.tx, size[0]),
+                        count_below(offset[1], tile.ty, size[1]),
+                    ],
                     extra: p[2..].to_vec(),
                 }
             })
             .collect();
-        Ok(Layout { pattern, size, arrangement: Arrangement::Tiled { tile, grids } })
+        Ok(Layout {
+            pattern,
+            size,
+            arrangement: Arrangement::Tiled { tile, grids },
+        })
     }
 
     /// The layout of a method at `spp` samples per pixel (on average, for interleaved tiles
@@ -247,7 +273,11 @@ impl Layout {
                     .map(|i| PatternSpec::new(kind, spp, dims, hash4(seed, 0x1d, i, 0)).generate())
                     .collect::<Result<Vec<_>>>()?;
                 let pattern = pool[0].clone();
-                Ok(Layout { pattern, size, arrangement: Arrangement::PerPixel { pool, seed } })
+                Ok(Layout {
+                    pattern,
+                    size,
+                    arrangement: Arrangement::PerPixel { pool, seed },
+                })
             }
         }
     }
@@ -283,7 +313,9 @@ impl Layout {
     pub fn sample_count(&self) -> u64 {
         match &self.arrangement {
             Arrangement::Tiled { grids, .. } => grids.iter().map(|g| g.len() as u64).sum(),
-            Arrangement::PerPixel { .. } => (self.size[0] * self.size[1] * self.pattern.len()) as u64,
+            Arrangement::PerPixel { .. } => {
+                (self.size[0] * self.size[1] * self.pattern.len()) as u64
+            }
         }
     }
 
@@ -295,7 +327,8 @@ impl Layout {
             let h = hash4(*seed, 0x9e1, pix, 0);
             let p = pool[(h % pool.len() as u64) as usize].point(k);
             for (dim, o) in out.iter_mut().enumerate() {
-                let shifted = crate::pattern::unit(p[dim] + to_unit(hash4(*seed, 0x5f1, pix, dim as u64)));
+                let shifted =
+                    crate::pattern::unit(p[dim] + to_unit(hash4(*seed, 0x5f1, pix, dim as u64)));
                 *o = match dim {
                     0 => i as f64 + shifted,
                     1 => j as f64 + shifted,
@@ -315,8 +348,16 @@ impl Layout {
                     for b in 0..g.size[1] {
                         for a in 0..g.size[0] {
                             let position = g.position(a, b);
-                            let pixel = [(position[0] as usize).min(w - 1), (position[1] as usize).min(h - 1)];
-                            out.push(Sample { position, pixel, grid: g.index, extra: g.extra.clone() });
+                            let pixel = [
+                                (position[0] as usize).min(w - 1),
+                                (position[1] as usize).min(h - 1),
+                            ];
+                            out.push(Sample {
+                                position,
+                                pixel,
+                                grid: g.index,
+                                extra: g.extra.clone(),
+                            });
                         }
                     }
                 }
@@ -328,7 +369,12 @@ impl Layout {
                     for i in 0..w {
                         for k in 0..self.pattern.len() {
                             self.pixel_sample(i, j, k, &mut s);
-                            out.push(Sample { position: [s[0], s[1]], pixel: [i, j], grid: k, extra: s[2..].to_vec() });
+                            out.push(Sample {
+                                position: [s[0], s[1]],
+                                pixel: [i, j],
+                                grid: k,
+                                extra: s[2..].to_vec(),
+                            });
                         }
                     }
                 }

@@ -11,17 +11,26 @@ pub use crate::pattern::hex_distance;
 /// coordinates of an n × stride row-major array.
 pub fn nearest_distances(points: &[f64], stride: usize, dims: usize) -> Result<Vec<f64>> {
     if stride == 0 || points.len() % stride != 0 || dims == 0 || dims > stride {
-        return Err(invalid("nearest_distances needs an n × d array and 1 ≤ dims ≤ d"));
+        return Err(invalid(
+            "nearest_distances needs an n × d array and 1 ≤ dims ≤ d",
+        ));
     }
     let n = points.len() / stride;
     if n < 2 {
-        return Err(invalid("nearest-neighbour distances need at least 2 points"));
+        return Err(invalid(
+            "nearest-neighbour distances need at least 2 points",
+        ));
     }
-    let sub: Vec<f64> = (0..n).flat_map(|i| points[i * stride..i * stride + dims].to_vec()).collect();
+    let sub: Vec<f64> = (0..n)
+        .flat_map(|i| points[i * stride..i * stride + dims].to_vec())
+        .collect();
     let grid = TorusGrid::new(&sub, dims, 2.0);
     Ok((0..n)
         .into_par_iter()
-        .map(|i| grid.nearest(&sub[i * dims..(i + 1) * dims], Some(i)).map_or(0.0, |(_, d2)| d2.sqrt()))
+        .map(|i| {
+            grid.nearest(&sub[i * dims..(i + 1) * dims], Some(i))
+                .map_or(0.0, |(_, d2)| d2.sqrt())
+        })
         .collect())
 }
 
@@ -59,8 +68,13 @@ fn pair_sum(points: &[f64], d: usize, f: impl Fn(&[f64], &[f64]) -> f64 + Sync) 
 pub fn l2_star(points: &[f64], d: usize) -> Result<f64> {
     let n = check(points, d)? as f64;
     let t1 = 3f64.powi(-(d as i32));
-    let t2: f64 = points.chunks(d).map(|x| x.iter().map(|v| 1.0 - v * v).product::<f64>()).sum();
-    let t3 = pair_sum(points, d, |a, b| a.iter().zip(b).map(|(x, y)| 1.0 - x.max(*y)).product());
+    let t2: f64 = points
+        .chunks(d)
+        .map(|x| x.iter().map(|v| 1.0 - v * v).product::<f64>())
+        .sum();
+    let t3 = pair_sum(points, d, |a, b| {
+        a.iter().zip(b).map(|(x, y)| 1.0 - x.max(*y)).product()
+    });
     let d2 = t1 - 2f64.powi(1 - d as i32) / n * t2 + t3 / (n * n);
     Ok(d2.max(0.0).sqrt())
 }

@@ -40,7 +40,9 @@ pub struct Stream {
 impl Stream {
     /// A stream for (seed, stream id).
     pub fn new(seed: u64, id: u64) -> Self {
-        Stream { state: hash4(seed, id, 0x5eed, 0) }
+        Stream {
+            state: hash4(seed, id, 0x5eed, 0),
+        }
     }
     /// Next 64 random bits.
     #[inline]

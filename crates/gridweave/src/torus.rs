@@ -35,7 +35,12 @@ impl TorusGrid {
     pub(crate) fn empty(n: usize, d: usize, per_cell: f64) -> Self {
         let c = ((n as f64 / per_cell).powf(1.0 / d as f64).floor() as usize).clamp(1, 1 << 12);
         let total = c.pow(d as u32);
-        TorusGrid { d, c, cells: vec![Vec::new(); total], pts: vec![0.0; n * d] }
+        TorusGrid {
+            d,
+            c,
+            cells: vec![Vec::new(); total],
+            pts: vec![0.0; n * d],
+        }
     }
 
     /// Inserts point `i` (not yet in the grid) at `p`.
@@ -55,7 +60,9 @@ impl TorusGrid {
     }
 
     fn cell_of(&self, p: &[f64]) -> usize {
-        p.iter().rev().fold(0, |acc, &x| acc * self.c + self.coord(x))
+        p.iter()
+            .rev()
+            .fold(0, |acc, &x| acc * self.c + self.coord(x))
     }
 
     /// Moves point `i` to `p` (already wrapped into [0,1)).
@@ -84,11 +91,16 @@ impl TorusGrid {
         let mut off = vec![0usize; d];
         loop {
             let offs = off.iter().map(|&o| o as isize + lo);
-            let on_ring = !exact_ring || span < 2 * r + 1 || offs.clone().any(|o| o.unsigned_abs() == r);
+            let on_ring =
+                !exact_ring || span < 2 * r + 1 || offs.clone().any(|o| o.unsigned_abs() == r);
             if on_ring {
                 let mut cell = 0isize;
                 for (k, o) in offs.enumerate().rev() {
-                    let coord = if span < 2 * r + 1 { o - lo } else { (base[k] + o).rem_euclid(c) };
+                    let coord = if span < 2 * r + 1 {
+                        o - lo
+                    } else {
+                        (base[k] + o).rem_euclid(c)
+                    };
                     cell = cell * c + coord;
                 }
                 for &j in &self.cells[cell as usize] {
@@ -179,12 +191,16 @@ mod tests {
     fn nearest_matches_brute_force() {
         for d in 2..4 {
             let n = 500;
-            let pts: Vec<f64> = (0..n * d).map(|i| uniform(1, d as u64, i as u64, 0)).collect();
+            let pts: Vec<f64> = (0..n * d)
+                .map(|i| uniform(1, d as u64, i as u64, 0))
+                .collect();
             let g = TorusGrid::new(&pts, d, 2.0);
             for q in 0..200 {
                 let qp: Vec<f64> = (0..d).map(|k| uniform(2, q, k as u64, 0)).collect();
                 let (_, b) = g.nearest(&qp, None).unwrap();
-                let brute = (0..n).map(|j| dist2(&qp, &pts[j * d..j * d + d])).fold(f64::MAX, f64::min);
+                let brute = (0..n)
+                    .map(|j| dist2(&qp, &pts[j * d..j * d + d]))
+                    .fold(f64::MAX, f64::min);
                 assert_eq!(b, brute);
             }
         }

@@ -6,7 +6,12 @@ use crate::pattern::{PatternKind, PatternSpec};
 struct Field;
 impl SampleRenderer for Field {
     fn render_sample(&self, s: &[f64]) -> [f32; 4] {
-        [(s[0] * 0.1).sin() as f32, (s[1] * 0.07).cos() as f32, 0.25, 1.0]
+        [
+            (s[0] * 0.1).sin() as f32,
+            (s[1] * 0.07).cos() as f32,
+            0.25,
+            1.0,
+        ]
     }
 }
 struct Constant;
@@ -21,7 +26,9 @@ impl GridRenderer for Constant {
 
 #[test]
 fn box_interleave_equals_direct_average() {
-    let p = PatternSpec::new(PatternKind::BlueNoise, 12, 2, 3).generate().unwrap();
+    let p = PatternSpec::new(PatternKind::BlueNoise, 12, 2, 3)
+        .generate()
+        .unwrap();
     let l = Layout::new(p, Tile::new(1.7, 2.2).unwrap(), [19, 13]).unwrap();
     let img = render_samples(&l, &Field).unwrap();
     let mut sum = vec![[0.0f64; 4]; 19 * 13];
@@ -36,7 +43,11 @@ fn box_interleave_equals_direct_average() {
     }
     for k in 0..19 * 13 {
         for ch in 0..4 {
-            let want = if cnt[k] > 0 { sum[k][ch] / cnt[k] as f64 } else { 0.0 };
+            let want = if cnt[k] > 0 {
+                sum[k][ch] / cnt[k] as f64
+            } else {
+                0.0
+            };
             assert!((img[k * 4 + ch] as f64 - want).abs() < 1e-5);
         }
     }
@@ -44,15 +55,34 @@ fn box_interleave_equals_direct_average() {
 
 #[test]
 fn constant_scene_is_exactly_constant_for_every_filter() {
-    for filter in [Filter::Box, Filter::Tent { radius: 1.0 }, Filter::Gaussian { sigma: 0.5, radius: 1.5 }] {
-        let l = Layout::for_method(Method::Interleaved, PatternKind::BlueNoise, 4, 2, 2.0, [16, 9], 1).unwrap();
+    for filter in [
+        Filter::Box,
+        Filter::Tent { radius: 1.0 },
+        Filter::Gaussian {
+            sigma: 0.5,
+            radius: 1.5,
+        },
+    ] {
+        let l = Layout::for_method(
+            Method::Interleaved,
+            PatternKind::BlueNoise,
+            4,
+            2,
+            2.0,
+            [16, 9],
+            1,
+        )
+        .unwrap();
         let img = render_grids(&l, &Constant, filter).unwrap();
         // f32 sums: relative rounding of a k-term weighted mean is at most about (k + 1)·ε;
         // the box sums ≤ 8 terms here, the wide filters ≤ 9 pixels × 8 samples.
         let terms = if filter == Filter::Box { 8.0 } else { 72.0 };
         for px in img.chunks(4) {
             for (v, want) in px.iter().zip([0.3f32, 0.6, 0.9, 1.0]) {
-                assert!((v - want).abs() <= (terms + 1.0) * f32::EPSILON * want, "{filter:?}: {v} vs {want}");
+                assert!(
+                    (v - want).abs() <= (terms + 1.0) * f32::EPSILON * want,
+                    "{filter:?}: {v} vs {want}"
+                );
             }
         }
     }
@@ -60,9 +90,21 @@ fn constant_scene_is_exactly_constant_for_every_filter() {
 
 #[test]
 fn interleave_is_deterministic_across_thread_counts() {
-    let l = Layout::for_method(Method::Interleaved, PatternKind::Jittered, 8, 2, 3.0, [40, 30], 5).unwrap();
+    let l = Layout::for_method(
+        Method::Interleaved,
+        PatternKind::Jittered,
+        8,
+        2,
+        3.0,
+        [40, 30],
+        5,
+    )
+    .unwrap();
     let a = render_samples(&l, &Field).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let b = pool.install(|| render_samples(&l, &Field).unwrap());
     assert_eq!(a, b);
 }
@@ -72,9 +114,21 @@ fn bad_filters_and_sizes() {
     assert!("tent:0.1".parse::<Filter>().is_err());
     assert!("gaussian:-1".parse::<Filter>().is_err());
     assert!("lanczos".parse::<Filter>().is_err());
-    assert_eq!("tent:1.5".parse::<Filter>().unwrap(), Filter::Tent { radius: 1.5 });
+    assert_eq!(
+        "tent:1.5".parse::<Filter>().unwrap(),
+        Filter::Tent { radius: 1.5 }
+    );
     assert!(Interleaver::new([0, 3], Filter::Box).is_err());
-    let l = Layout::for_method(Method::Accumulation, PatternKind::Random, 1, 2, 1.0, [2, 2], 0).unwrap();
+    let l = Layout::for_method(
+        Method::Accumulation,
+        PatternKind::Random,
+        1,
+        2,
+        1.0,
+        [2, 2],
+        0,
+    )
+    .unwrap();
     let mut il = Interleaver::new([2, 2], Filter::Box).unwrap();
     assert!(il.add_grid(&l.grids()[0], &[0.0; 3]).is_err());
 }

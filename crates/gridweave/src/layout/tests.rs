@@ -33,7 +33,10 @@ fn non_integer_tiles_count_like_direct_counting() {
     for (tx, ty) in [(1.5, 1.5), (2.5, 1.0), (0.7, 3.3)] {
         let l = layout(PatternKind::BlueNoise, 24, tx, ty, 13, 11, 2);
         assert_eq!(l.counts(), direct_counts(&l), "tile {tx}×{ty}");
-        assert_eq!(l.counts().iter().map(|&c| c as u64).sum::<u64>(), l.sample_count());
+        assert_eq!(
+            l.counts().iter().map(|&c| c as u64).sum::<u64>(),
+            l.sample_count()
+        );
     }
     // a 1.5 tile does not give every pixel the same count
     let c = layout(PatternKind::Random, 9, 1.5, 1.5, 12, 12, 0).counts();
@@ -45,8 +48,10 @@ fn unit_tile_puts_the_same_pattern_in_every_pixel() {
     let l = layout(PatternKind::Random, 5, 1.0, 1.0, 7, 4, 9);
     let mut per_pixel: Vec<Vec<(f64, f64)>> = vec![Vec::new(); 28];
     for s in l.samples() {
-        per_pixel[s.pixel[1] * 7 + s.pixel[0]]
-            .push((s.position[0] - s.pixel[0] as f64, s.position[1] - s.pixel[1] as f64));
+        per_pixel[s.pixel[1] * 7 + s.pixel[0]].push((
+            s.position[0] - s.pixel[0] as f64,
+            s.position[1] - s.pixel[1] as f64,
+        ));
     }
     for px in &per_pixel {
         assert_eq!(px.len(), 5);
@@ -58,31 +63,75 @@ fn unit_tile_puts_the_same_pattern_in_every_pixel() {
 
 #[test]
 fn methods_have_their_tiles_and_counts() {
-    let acc = Layout::for_method(Method::Accumulation, PatternKind::Jittered, 4, 2, 2.0, [8, 8], 0).unwrap();
+    let acc = Layout::for_method(
+        Method::Accumulation,
+        PatternKind::Jittered,
+        4,
+        2,
+        2.0,
+        [8, 8],
+        0,
+    )
+    .unwrap();
     assert_eq!(acc.tile().unwrap(), Tile::square(1.0).unwrap());
     assert!(acc.counts().iter().all(|&c| c == 4));
-    let il = Layout::for_method(Method::Interleaved, PatternKind::BlueNoise, 4, 2, 2.0, [8, 8], 0).unwrap();
+    let il = Layout::for_method(
+        Method::Interleaved,
+        PatternKind::BlueNoise,
+        4,
+        2,
+        2.0,
+        [8, 8],
+        0,
+    )
+    .unwrap();
     assert_eq!(il.pattern().len(), 16);
     assert_eq!(il.sample_count(), 8 * 8 * 4);
-    let ind = Layout::for_method(Method::Independent, PatternKind::Jittered, 4, 2, 2.0, [8, 8], 0).unwrap();
+    let ind = Layout::for_method(
+        Method::Independent,
+        PatternKind::Jittered,
+        4,
+        2,
+        2.0,
+        [8, 8],
+        0,
+    )
+    .unwrap();
     assert!(ind.grids().is_empty());
     let s = ind.samples();
     assert_eq!(s.len(), 256);
-    assert!(s.iter().all(|s| s.position[0].floor() as usize == s.pixel[0] && s.position[1].floor() as usize == s.pixel[1]));
+    assert!(s
+        .iter()
+        .all(|s| s.position[0].floor() as usize == s.pixel[0]
+            && s.position[1].floor() as usize == s.pixel[1]));
     // neighbouring pixels have different patterns
     assert_ne!(s[0].position[0].fract(), s[4].position[0].fract());
-    assert!(Layout::for_method(Method::Interleaved, PatternKind::Random, 0, 2, 2.0, [8, 8], 0).is_err());
+    assert!(Layout::for_method(
+        Method::Interleaved,
+        PatternKind::Random,
+        0,
+        2,
+        2.0,
+        [8, 8],
+        0
+    )
+    .is_err());
 }
 
 #[test]
 fn bad_layouts_are_errors() {
-    let p = PatternSpec::new(PatternKind::Random, 4, 2, 0).generate().unwrap();
+    let p = PatternSpec::new(PatternKind::Random, 4, 2, 0)
+        .generate()
+        .unwrap();
     assert!(Tile::new(0.0, 1.0).is_err());
     assert!(Tile::new(-1.0, 1.0).is_err());
     assert!(Tile::new(f64::NAN, 1.0).is_err());
     let t = Tile::square(2.0).unwrap();
     assert!(Layout::new(p.clone(), t, [0, 5]).is_err());
-    assert!(matches!(Layout::new(p, t, [100_000, 100_000]), Err(Error::TooLarge(_))));
+    assert!(matches!(
+        Layout::new(p, t, [100_000, 100_000]),
+        Err(Error::TooLarge(_))
+    ));
 }
 
 proptest! {

@@ -79,14 +79,24 @@ fn clip(poly: &[[f64; 2]], q: [f64; 2], out: &mut Vec<[f64; 2]>) {
 /// 2·reach (which is enough once the cell fits in the square).
 fn voronoi_centroid(grid: &TorusGrid, i: usize, reach: f64) -> [f64; 2] {
     let x = grid.point(i).to_vec();
-    let mut poly = vec![[-reach, -reach], [reach, -reach], [reach, reach], [-reach, reach]];
+    let mut poly = vec![
+        [-reach, -reach],
+        [reach, -reach],
+        [reach, reach],
+        [-reach, reach],
+    ];
     let mut tmp = Vec::with_capacity(16);
     let mut nb: Vec<(f64, [f64; 2])> = Vec::with_capacity(64);
-    grid.within(&x, 2.0 * reach, Some(i), &mut |_, dl| nb.push((dl[0] * dl[0] + dl[1] * dl[1], [dl[0], dl[1]])));
+    grid.within(&x, 2.0 * reach, Some(i), &mut |_, dl| {
+        nb.push((dl[0] * dl[0] + dl[1] * dl[1], [dl[0], dl[1]]))
+    });
     nb.sort_by(|a, b| a.0.total_cmp(&b.0));
     for (d2, q) in nb {
         // Security radius: a neighbour farther than twice the farthest vertex cannot cut.
-        let far2 = poly.iter().map(|p| p[0] * p[0] + p[1] * p[1]).fold(0.0, f64::max);
+        let far2 = poly
+            .iter()
+            .map(|p| p[0] * p[0] + p[1] * p[1])
+            .fold(0.0, f64::max);
         if d2 > 4.0 * far2 {
             break;
         }
@@ -114,7 +124,10 @@ fn lloyd_step_2d(pts: &mut [f64], omega: f64) {
     let n = pts.len() / 2;
     let grid = TorusGrid::new(pts, 2, 2.0);
     let reach = (2.0 * hex_distance(n)).min(0.25);
-    let moves: Vec<[f64; 2]> = (0..n).into_par_iter().map(|i| voronoi_centroid(&grid, i, reach)).collect();
+    let moves: Vec<[f64; 2]> = (0..n)
+        .into_par_iter()
+        .map(|i| voronoi_centroid(&grid, i, reach))
+        .collect();
     for (i, m) in moves.iter().enumerate() {
         pts[2 * i] = unit(pts[2 * i] + omega * m[0]);
         pts[2 * i + 1] = unit(pts[2 * i + 1] + omega * m[1]);
@@ -205,16 +218,28 @@ const FPO_NEIGHBOURS: usize = 14;
 /// Moves point i of `pts` (also held by `grid`) to the centre of the largest empty circle
 /// among its neighbours, a Voronoi vertex of the other points; returns the new nearest
 /// distance². Staying put is a candidate, so the nearest distance never shrinks.
-fn farthest_point_move(grid: &mut TorusGrid, pts: &mut [f64], i: usize, reach: f64, nb: &mut Vec<([f64; 2], f64)>) -> f64 {
+fn farthest_point_move(
+    grid: &mut TorusGrid,
+    pts: &mut [f64],
+    i: usize,
+    reach: f64,
+    nb: &mut Vec<([f64; 2], f64)>,
+) -> f64 {
     let x = [pts[2 * i], pts[2 * i + 1]];
     nb.clear();
-    grid.within(&x, reach, Some(i), &mut |_, dl| nb.push(([dl[0], dl[1]], dl[0] * dl[0] + dl[1] * dl[1])));
+    grid.within(&x, reach, Some(i), &mut |_, dl| {
+        nb.push(([dl[0], dl[1]], dl[0] * dl[0] + dl[1] * dl[1]))
+    });
     nb.sort_by(|a, b| a.1.total_cmp(&b.1));
     if nb.is_empty() {
         return reach * reach;
     }
     // Only circles that certainly contain no point beyond the gathered ones count.
-    let horizon = if nb.len() > FPO_NEIGHBOURS { nb[FPO_NEIGHBOURS].1.sqrt() } else { reach };
+    let horizon = if nb.len() > FPO_NEIGHBOURS {
+        nb[FPO_NEIGHBOURS].1.sqrt()
+    } else {
+        reach
+    };
     nb.truncate(FPO_NEIGHBOURS);
     let k = nb.len();
     let mut best_r2 = nb[0].1;
@@ -232,9 +257,9 @@ fn farthest_point_move(grid: &mut TorusGrid, pts: &mut [f64], i: usize, reach: f
                 if off + r2.sqrt() >= horizon {
                     continue;
                 }
-                let empty = nb
-                    .iter()
-                    .all(|(p, _)| (p[0] - cc[0]).powi(2) + (p[1] - cc[1]).powi(2) >= r2 * (1.0 - 1e-12));
+                let empty = nb.iter().all(|(p, _)| {
+                    (p[0] - cc[0]).powi(2) + (p[1] - cc[1]).powi(2) >= r2 * (1.0 - 1e-12)
+                });
                 if empty {
                     best_r2 = r2;
                     best_c = cc;

@@ -8,7 +8,11 @@ use crate::torus::wrap;
 /// it is the distance from the origin to the nearest other point).
 fn min_dist2(n: usize, z: &[u64]) -> f64 {
     (1..n)
-        .map(|k| z.iter().map(|&g| wrap(((k as u64 * g) % n as u64) as f64 / n as f64).powi(2)).sum())
+        .map(|k| {
+            z.iter()
+                .map(|&g| wrap(((k as u64 * g) % n as u64) as f64 / n as f64).powi(2))
+                .sum()
+        })
         .fold(f64::MAX, f64::min)
 }
 
@@ -43,7 +47,9 @@ pub(crate) fn generator(n: usize, d: usize) -> Vec<u64> {
         }
     }
     // Search a; for large n, a deterministic subset of candidates keeps this O(n · 2000).
-    let cand: Vec<u64> = (2..n as u64 / 2 + 1).filter(|&a| gcd(a, n as u64) == 1).collect();
+    let cand: Vec<u64> = (2..n as u64 / 2 + 1)
+        .filter(|&a| gcd(a, n as u64) == 1)
+        .collect();
     let step = (cand.len() / 2000).max(1);
     let best = cand
         .iter()
@@ -55,8 +61,15 @@ pub(crate) fn generator(n: usize, d: usize) -> Vec<u64> {
 
 pub(super) fn rank1(n: usize, d: usize, seed: u64, randomize: bool) -> Vec<f64> {
     let z = generator(n, d);
-    let shift: Vec<f64> =
-        (0..d).map(|j| if randomize { uniform(seed, 7, 0, j as u64) } else { 0.0 }).collect();
+    let shift: Vec<f64> = (0..d)
+        .map(|j| {
+            if randomize {
+                uniform(seed, 7, 0, j as u64)
+            } else {
+                0.0
+            }
+        })
+        .collect();
     let mut p = vec![0.0; n * d];
     for k in 0..n {
         for j in 0..d {

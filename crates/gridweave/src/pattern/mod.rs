@@ -89,10 +89,17 @@ impl FromStr for PatternKind {
             "uniform" | "whitenoise" | "white-noise" => "random",
             other => other,
         };
-        PatternKind::ALL.iter().copied().find(|k| k.name() == alias).ok_or_else(|| {
-            let names: Vec<_> = PatternKind::ALL.iter().map(|k| k.name()).collect();
-            invalid(format!("unknown pattern kind '{s}'; known kinds: {}", names.join(", ")))
-        })
+        PatternKind::ALL
+            .iter()
+            .copied()
+            .find(|k| k.name() == alias)
+            .ok_or_else(|| {
+                let names: Vec<_> = PatternKind::ALL.iter().map(|k| k.name()).collect();
+                invalid(format!(
+                    "unknown pattern kind '{s}'; known kinds: {}",
+                    names.join(", ")
+                ))
+            })
     }
 }
 
@@ -157,7 +164,13 @@ pub struct PatternSpec {
 impl PatternSpec {
     /// A randomized spec.
     pub fn new(kind: PatternKind, n: usize, dims: usize, seed: u64) -> Self {
-        PatternSpec { kind, n, dims, seed, randomize: true }
+        PatternSpec {
+            kind,
+            n,
+            dims,
+            seed,
+            randomize: true,
+        }
     }
 
     /// Checks the ranges and generates the points.
@@ -205,7 +218,9 @@ impl BasisPattern {
     /// Wraps row-major points; every coordinate must be finite and in [0, 1).
     pub fn new(points: Vec<f64>, dims: usize) -> Result<Self> {
         if dims < 2 {
-            return Err(invalid(format!("a basis pattern needs at least 2 dimensions, got {dims}")));
+            return Err(invalid(format!(
+                "a basis pattern needs at least 2 dimensions, got {dims}"
+            )));
         }
         if points.is_empty() || points.len() % dims != 0 {
             return Err(invalid(format!(

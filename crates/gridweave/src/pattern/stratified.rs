@@ -16,7 +16,9 @@ pub(super) fn regular(n: usize, d: usize) -> Vec<f64> {
 }
 
 pub(super) fn random(n: usize, d: usize, seed: u64) -> Vec<f64> {
-    (0..n * d).map(|i| uniform(seed, 1, (i / d) as u64, (i % d) as u64)).collect()
+    (0..n * d)
+        .map(|i| uniform(seed, 1, (i / d) as u64, (i % d) as u64))
+        .collect()
 }
 
 /// One point per cell of an nx × ny grid; each further dimension is 1-D stratified into n

@@ -12,10 +12,17 @@ fn every_kind_in_unit_cube_and_deterministic() {
             let a = gen(kind, n, d, 3);
             assert_eq!(a.len(), n);
             assert_eq!(a.dims(), d);
-            assert!(a.as_slice().iter().all(|x| (0.0..1.0).contains(x)), "{kind} n={n}");
+            assert!(
+                a.as_slice().iter().all(|x| (0.0..1.0).contains(x)),
+                "{kind} n={n}"
+            );
             assert_eq!(a, gen(kind, n, d, 3), "{kind} not deterministic");
             if kind != PatternKind::Regular && n > 1 {
-                assert_ne!(a, gen(kind, n, d, 4), "{kind}: another seed gave the same points");
+                assert_ne!(
+                    a,
+                    gen(kind, n, d, 4),
+                    "{kind}: another seed gave the same points"
+                );
             }
         }
     }
@@ -41,7 +48,15 @@ fn sobol_and_hammersley_are_02_nets() {
     for m in [4u32, 7, 10] {
         for kind in [PatternKind::Sobol, PatternKind::Hammersley] {
             for randomize in [false, true] {
-                let p = PatternSpec { kind, n: 1 << m, dims: 2, seed: 11, randomize }.generate().unwrap();
+                let p = PatternSpec {
+                    kind,
+                    n: 1 << m,
+                    dims: 2,
+                    seed: 11,
+                    randomize,
+                }
+                .generate()
+                .unwrap();
                 assert!(is_02_net(&p, m), "{kind} randomize={randomize} m={m}");
             }
         }
@@ -54,9 +69,15 @@ fn sobol_and_hammersley_are_02_nets() {
 fn sobol_each_dimension_is_stratified() {
     // Any valid direction numbers make every 1-D projection of the first 2^m points a
     // (0, m, 1)-net: one point per interval [a/2^m, (a+1)/2^m).
-    let p = PatternSpec { kind: PatternKind::Sobol, n: 256, dims: 10, seed: 0, randomize: true }
-        .generate()
-        .unwrap();
+    let p = PatternSpec {
+        kind: PatternKind::Sobol,
+        n: 256,
+        dims: 10,
+        seed: 0,
+        randomize: true,
+    }
+    .generate()
+    .unwrap();
     for j in 0..10 {
         let mut seen = [false; 256];
         for k in 0..256 {
@@ -68,9 +89,15 @@ fn sobol_each_dimension_is_stratified() {
 
 #[test]
 fn halton_and_lattice_hand_computed() {
-    let h = PatternSpec { kind: PatternKind::Halton, n: 6, dims: 3, seed: 0, randomize: false }
-        .generate()
-        .unwrap();
+    let h = PatternSpec {
+        kind: PatternKind::Halton,
+        n: 6,
+        dims: 3,
+        seed: 0,
+        randomize: false,
+    }
+    .generate()
+    .unwrap();
     // base 2: 0, 1/2, 1/4, 3/4, 1/8, 5/8; base 3: 0, 1/3, 2/3, 1/9, 4/9, 7/9; base 5: k/5
     let want = [
         [0.0, 0.0, 0.0],
@@ -82,13 +109,22 @@ fn halton_and_lattice_hand_computed() {
     ];
     for (k, w) in want.iter().enumerate() {
         for j in 0..3 {
-            assert!((h.point(k)[j] - w[j]).abs() < 1e-15, "halton point {k} dim {j}");
+            assert!(
+                (h.point(k)[j] - w[j]).abs() < 1e-15,
+                "halton point {k} dim {j}"
+            );
         }
     }
     // Fibonacci lattice, n = 13 = F_7, generator (1, 8)
-    let l = PatternSpec { kind: PatternKind::Lattice, n: 13, dims: 2, seed: 0, randomize: false }
-        .generate()
-        .unwrap();
+    let l = PatternSpec {
+        kind: PatternKind::Lattice,
+        n: 13,
+        dims: 2,
+        seed: 0,
+        randomize: false,
+    }
+    .generate()
+    .unwrap();
     assert_eq!(l.point(1), &[1.0 / 13.0, 8.0 / 13.0]);
     assert_eq!(l.point(5), &[5.0 / 13.0, (40 % 13) as f64 / 13.0]);
 }
@@ -141,13 +177,22 @@ fn blue_noise_spacing_and_no_seam() {
     for n in [256, 1024, 4096] {
         let b = gen(PatternKind::BlueNoise, n, 2, 1);
         let (dmin, davg) = min_distances(&b).unwrap();
-        assert!(dmin >= 0.78 && davg <= 0.94, "blue-noise n={n}: δ={dmin:.3} δ̄={davg:.3}");
+        assert!(
+            dmin >= 0.78 && davg <= 0.94,
+            "blue-noise n={n}: δ={dmin:.3} δ̄={davg:.3}"
+        );
         let f = gen(PatternKind::Fpo, n, 2, 1);
         let (fmin, favg) = min_distances(&f).unwrap();
-        assert!(fmin >= 0.90 && favg <= 0.94, "fpo n={n}: δ={fmin:.3} δ̄={favg:.3}");
+        assert!(
+            fmin >= 0.90 && favg <= 0.94,
+            "fpo n={n}: δ={fmin:.3} δ̄={favg:.3}"
+        );
         if n <= 1024 {
             for p in [&b, &f] {
-                let tor = nearest_distances(p.as_slice(), 2, 2).unwrap().into_iter().fold(f64::MAX, f64::min);
+                let tor = nearest_distances(p.as_slice(), 2, 2)
+                    .unwrap()
+                    .into_iter()
+                    .fold(f64::MAX, f64::min);
                 assert!((tiled_min_distance(p) - tor).abs() < 1e-12);
             }
         }
@@ -156,11 +201,20 @@ fn blue_noise_spacing_and_no_seam() {
 
 #[test]
 fn bad_specs_are_errors() {
-    assert!(PatternSpec::new(PatternKind::Random, 0, 2, 0).generate().is_err());
-    assert!(PatternSpec::new(PatternKind::Random, 4, 1, 0).generate().is_err());
-    assert!(PatternSpec::new(PatternKind::Sobol, 4, 11, 0).generate().is_err());
+    assert!(PatternSpec::new(PatternKind::Random, 0, 2, 0)
+        .generate()
+        .is_err());
+    assert!(PatternSpec::new(PatternKind::Random, 4, 1, 0)
+        .generate()
+        .is_err());
+    assert!(PatternSpec::new(PatternKind::Sobol, 4, 11, 0)
+        .generate()
+        .is_err());
     assert!("nope".parse::<PatternKind>().is_err());
-    assert_eq!("Blue_Noise".parse::<PatternKind>().unwrap(), PatternKind::BlueNoise);
+    assert_eq!(
+        "Blue_Noise".parse::<PatternKind>().unwrap(),
+        PatternKind::BlueNoise
+    );
     assert!(BasisPattern::new(vec![0.5, 1.0], 2).is_err());
     assert!(BasisPattern::new(vec![0.5, f64::NAN], 2).is_err());
     assert!(BasisPattern::new(vec![0.5, 0.5, 0.5], 2).is_err());

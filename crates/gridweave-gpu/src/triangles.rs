@@ -1,0 +1,356 @@
+//! Triangle scenes on the GPU: each regular grid rendered into a layer of a texture array
+//! with the grid's sub-pixel offset (scaled by the tile) in the projection and its time and
+//! lens values passed to the scene, then interleaved by the compute pass.
+//!
+//! The scene side is the [`TriangleScene`] trait: screen-space triangles for an image size,
+//! a time and a lens position, in draw order (the contract of the CPU rasterizer's scenes).
+use crate::context::GpuContext;
+use crate::interleave::{batch_len, GpuInterleaver, GridLayers};
+use gridweave::{Error, Filter, Grid, GridRenderer, Layout, Result};
+
+/// A triangle in screen space: vertices (x, y in pixels, y down; z depth, smaller nearer) and
+/// one linear RGBA colour.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScreenTriangle {
+    /// The three vertices (x, y, z).
+    pub p: [[f32; 3]; 3],
+    /// Linear RGBA colour.
+    pub color: [f32; 4],
+}
+
+/// A scene that projects to screen triangles (the CPU rasterizer's contract).
+pub trait TriangleScene: Sync {
+    /// Screen-space triangles in draw order for an image `size` = (W, H), a shutter `time`
+    /// in [0, 1) and a lens position in [0, 1)².
+    fn screen_triangles(&self, size: [usize; 2], time: f64, lens: [f64; 2]) -> Vec<ScreenTriangle>;
+    /// Colour where no triangle covers a sample.
+    fn background(&self) -> [f32; 4] {
+        [0.0, 0.0, 0.0, 1.0]
+    }
+    /// True for 3-D scenes (nearest triangle wins, the first on a tie); false for 2-D
+    /// drawings in painter's order (the last triangle drawn wins).
+    fn depth_test(&self) -> bool {
+        true
+    }
+}
+
+/// A grid's time and lens position from its extra dimensions (dimension 2: time, 3 and 4:
+/// lens u, v; the pattern's default roles). Missing dimensions: mid-shutter and the lens
+/// centre, as the CPU rasterizer does.
+pub fn grid_time_lens(grid: &Grid) -> (f64, [f64; 2]) {
+    let e = |k: usize| grid.extra.get(k).copied().unwrap_or(0.5);
+    (e(0), [e(1), e(2)])
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Vertex {
+    p: [f32; 3],
+    color: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct GridView {
+    offset: [f32; 2],
+    spacing: [f32; 2],
+    size: [f32; 2],
+    zrange: [f32; 2],
+    zbias: [f32; 2],
+}
+
+/// Renders a [`TriangleScene`] grid by grid on the GPU.
+pub struct TriangleRenderer<'a> {
+    ctx: &'a GpuContext,
+    scene: &'a dyn TriangleScene,
+    size: [usize; 2],
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+fn depth_state(depth_test: bool) -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: wgpu::TextureFormat::Depth32Float,
+        depth_write_enabled: Some(depth_test),
+        depth_compare: Some(if depth_test {
+            wgpu::CompareFunction::Less
+        } else {
+            wgpu::CompareFunction::Always
+        }),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
+}
+
+impl<'a> TriangleRenderer<'a> {
+    /// A renderer of `scene` for images of `size` = (W, H).
+    pub fn new(
+        ctx: &'a GpuContext,
+        scene: &'a dyn TriangleScene,
+        size: [usize; 2],
+    ) -> Result<Self> {
+        let module = ctx.shader("triangles", include_str!("shaders/triangles.wgsl"));
+        let layout = ctx
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("grid view"),
+                entries: &[wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: true,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<GridView>() as u64
+                        ),
+                    },
+                    count: None,
+                }],
+            });
+        let pl = ctx
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("triangles"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+        let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
+        let pipeline = ctx
+            .device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("triangles"),
+                layout: Some(&pl),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<Vertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &attrs,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(depth_state(scene.depth_test())),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: wgpu::TextureFormat::Rgba32Float,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+        Ok(TriangleRenderer {
+            ctx,
+            scene,
+            size,
+            pipeline,
+            layout,
+        })
+    }
+
+    /// Renders `grids` into the layers of one texture array (grid k into layer k).
+    pub fn render_layers(&self, grids: &[&Grid]) -> Result<GridLayers> {
+        use wgpu::util::DeviceExt;
+        let ctx = self.ctx;
+        let lsize = GridLayers::size_for(grids);
+        let layers = GridLayers::new(ctx, lsize, grids.len() as u32)?;
+        let align = ctx
+            .device
+            .limits()
+            .min_uniform_buffer_offset_alignment
+            .max(32) as usize;
+        let mut uniforms = vec![0u8; align * grids.len().max(1)];
+        let mut verts: Vec<Vertex> = Vec::new();
+        let mut ranges = Vec::with_capacity(grids.len());
+        for (k, g) in grids.iter().enumerate() {
+            let (time, lens) = grid_time_lens(g);
+            let tris = self.scene.screen_triangles(self.size, time, lens);
+            let start = verts.len() as u32;
+            let (mut zmin, mut zmax) = (f32::INFINITY, f32::NEG_INFINITY);
+            for t in &tris {
+                for v in &t.p {
+                    if !v.iter().all(|c| c.is_finite()) {
+                        return Err(Error::InvalidArgument(format!(
+                            "the scene produced a non-finite vertex {v:?}"
+                        )));
+                    }
+                    zmin = zmin.min(v[2]);
+                    zmax = zmax.max(v[2]);
+                    verts.push(Vertex {
+                        p: *v,
+                        color: t.color,
+                    });
+                }
+            }
+            ranges.push(start..verts.len() as u32);
+            // the contract's depths lie in [0, 1] and pass unchanged (so depth ties are the
+            // CPU's); anything else is mapped affinely inside (0, 1)
+            let zrange = if zmin >= 0.0 && zmax < 1.0 || !zmin.is_finite() {
+                [0.0, 1.0, 0.0]
+            } else {
+                let span = if zmax > zmin { zmax - zmin } else { 1.0 };
+                [zmin, 0.999 / span, 0.0005]
+            };
+            let view = GridView {
+                offset: [g.offset[0] as f32, g.offset[1] as f32],
+                spacing: [g.spacing[0] as f32, g.spacing[1] as f32],
+                size: [g.size[0].max(1) as f32, g.size[1].max(1) as f32],
+                zrange: [zrange[0], zrange[1]],
+                zbias: [zrange[2], 0.0],
+            };
+            uniforms[k * align..k * align + std::mem::size_of::<GridView>()]
+                .copy_from_slice(bytemuck::bytes_of(&view));
+        }
+        let ubuf = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("grid views"),
+                contents: &uniforms,
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let vbuf = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("triangles"),
+                contents: if verts.is_empty() {
+                    &[0u8; 28]
+                } else {
+                    bytemuck::cast_slice(&verts)
+                },
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+        let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("grid view"),
+            layout: &self.layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &ubuf,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<GridView>() as u64),
+                }),
+            }],
+        });
+        let depth = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("depth"),
+            size: wgpu::Extent3d {
+                width: lsize[0],
+                height: lsize[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let dview = depth.create_view(&Default::default());
+        let bgc = self.scene.background();
+        let clear = wgpu::Color {
+            r: bgc[0] as f64,
+            g: bgc[1] as f64,
+            b: bgc[2] as f64,
+            a: bgc[3] as f64,
+        };
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        for (k, g) in grids.iter().enumerate() {
+            let lview = layers.texture.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: k as u32,
+                array_layer_count: Some(1),
+                ..Default::default()
+            });
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("grid"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &lview,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(clear),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &dview,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if g.is_empty() || ranges[k].is_empty() {
+                continue;
+            }
+            pass.set_pipeline(&self.pipeline);
+            pass.set_viewport(0.0, 0.0, g.size[0] as f32, g.size[1] as f32, 0.0, 1.0);
+            pass.set_bind_group(0, &bg, &[(k * align) as u32]);
+            pass.set_vertex_buffer(0, vbuf.slice(..));
+            pass.draw(ranges[k].clone(), 0..1);
+        }
+        ctx.queue.submit([enc.finish()]);
+        Ok(layers)
+    }
+
+    /// Renders a whole tiled layout on the GPU: batches of grids into texture-array layers,
+    /// interleaved by the compute pass without leaving the GPU. Returns the H × W × 4 image.
+    pub fn render_layout(&self, layout: &Layout, filter: Filter) -> Result<Vec<f32>> {
+        if layout.is_per_pixel() {
+            return Err(Error::InvalidArgument(
+                "the independent method has no regular grids to rasterize; use the CPU backend"
+                    .into(),
+            ));
+        }
+        if layout.size() != self.size {
+            return Err(Error::InvalidArgument(format!(
+                "layout size {:?} differs from the renderer's {:?}",
+                layout.size(),
+                self.size
+            )));
+        }
+        let mut il = GpuInterleaver::new(self.ctx, layout.size(), filter)?;
+        let per = batch_len(self.ctx, layout.grids(), 256 << 20);
+        for batch in layout.grids().chunks(per) {
+            let gs: Vec<&Grid> = batch.iter().collect();
+            let layers = self.render_layers(&gs)?;
+            il.add_layers(&gs, &layers)?;
+            self.ctx.wait()?;
+        }
+        il.finish()
+    }
+}
+
+impl GridRenderer for TriangleRenderer<'_> {
+    fn render_grid(&self, grid: &Grid, out: &mut [f32]) -> Result<()> {
+        if out.len() != grid.len() * 4 {
+            return Err(Error::InvalidArgument(format!(
+                "output has {} values, grid {} needs {}",
+                out.len(),
+                grid.index,
+                grid.len() * 4
+            )));
+        }
+        if grid.is_empty() {
+            return Ok(());
+        }
+        let layers = self.render_layers(&[grid])?;
+        let img = layers.read_layer(self.ctx, 0, grid.size)?;
+        out.copy_from_slice(&img);
+        Ok(())
+    }
+}
