@@ -115,7 +115,11 @@ impl GpuContext {
     /// Fails with [`Error::Backend`] and a message naming [`BACKENDS_ENV`] when no adapter
     /// exists.
     pub fn new() -> Result<Self> {
-        let backends = requested_backends()?;
+        Self::with_backends(requested_backends()?)
+    }
+
+    /// Opens the best adapter on `backends` (see [`GpuContext::new`]).
+    pub fn with_backends(backends: wgpu::Backends) -> Result<Self> {
         let no_adapter = |detail: String| {
             Error::Backend(format!(
                 "no GPU adapter found ({detail}); install a Vulkan driver (e.g. Debian's \

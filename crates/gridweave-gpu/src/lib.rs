@@ -26,3 +26,5 @@ pub use context::{
 };
 pub use interleave::{interleave, GpuInterleaver, GridLayers};
 pub use triangles::{ScreenTriangle, TriangleRenderer, TriangleScene};
+/// The wgpu version this crate is built against, re-exported for [`GpuContext::with_backends`].
+pub use wgpu;

@@ -57,6 +57,7 @@ struct GridView {
     size: [f32; 2],
     zrange: [f32; 2],
     zbias: [f32; 2],
+    pad: [f32; 2],
 }
 
 /// Renders a [`TriangleScene`] grid by grid on the GPU.
@@ -164,11 +165,12 @@ impl<'a> TriangleRenderer<'a> {
         let ctx = self.ctx;
         let lsize = GridLayers::size_for(grids);
         let layers = GridLayers::new(ctx, lsize, grids.len() as u32)?;
-        let align = ctx
+        let min_align = ctx
             .device
             .limits()
             .min_uniform_buffer_offset_alignment
-            .max(32) as usize;
+            .max(16) as usize;
+        let align = std::mem::size_of::<GridView>().div_ceil(min_align) * min_align;
         let mut uniforms = vec![0u8; align * grids.len().max(1)];
         let mut verts: Vec<Vertex> = Vec::new();
         let mut ranges = Vec::with_capacity(grids.len());
@@ -207,6 +209,7 @@ impl<'a> TriangleRenderer<'a> {
                 size: [g.size[0].max(1) as f32, g.size[1].max(1) as f32],
                 zrange: [zrange[0], zrange[1]],
                 zbias: [zrange[2], 0.0],
+                pad: [0.0; 2],
             };
             uniforms[k * align..k * align + std::mem::size_of::<GridView>()]
                 .copy_from_slice(bytemuck::bytes_of(&view));

@@ -11,6 +11,7 @@ struct GridView {
     // depth map: ndc_z = (z - zrange.x) * zrange.y + zbias.x (identity for z in [0, 1))
     zrange: vec2<f32>,
     zbias: vec2<f32>,
+    pad: vec2<f32>,
 }
 
 @group(0) @binding(0) var<uniform> view: GridView;
