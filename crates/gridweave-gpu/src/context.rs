@@ -102,6 +102,7 @@ pub struct GpuContext {
     pub(crate) queue: wgpu::Queue,
     info: AdapterSummary,
     limits: wgpu::Limits,
+    features: wgpu::Features,
 }
 
 fn backend_err(what: &str, e: impl std::fmt::Display) -> Error {
@@ -140,9 +141,11 @@ impl GpuContext {
             .map_err(|e| no_adapter(format!("backends {backends:?}: {e}")))?;
         // The adapter's own limits: grid batches and volumes are sized by them.
         let limits = adapter.limits();
+        // f32 blending (volume slices composited in a float framebuffer) where the adapter has it
+        let features = adapter.features() & wgpu::Features::FLOAT32_BLENDABLE;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("gridweave"),
-            required_features: wgpu::Features::empty(),
+            required_features: features,
             required_limits: limits.clone(),
             ..Default::default()
         }))
@@ -152,12 +155,18 @@ impl GpuContext {
             queue,
             info: summary(&adapter.get_info()),
             limits,
+            features,
         })
     }
 
     /// The adapter in use.
     pub fn adapter(&self) -> &AdapterSummary {
         &self.info
+    }
+
+    /// True when f32 render targets can be blended (float slice compositing).
+    pub fn float_blending(&self) -> bool {
+        self.features.contains(wgpu::Features::FLOAT32_BLENDABLE)
     }
 
     /// Largest storage buffer binding in bytes.

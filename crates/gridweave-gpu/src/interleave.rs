@@ -105,11 +105,42 @@ pub struct GridLayers {
     /// Layer size (the largest grid of the batch).
     pub(crate) size: [u32; 2],
     pub(crate) layers: u32,
+    pub(crate) format: wgpu::TextureFormat,
+}
+
+/// An IEEE half-precision value as f32.
+fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let e = ((h >> 10) & 0x1f) as i32;
+    let m = (h & 0x3ff) as f32;
+    sign * match e {
+        0 => m * 2f32.powi(-24),
+        31 => {
+            if m == 0.0 {
+                f32::INFINITY
+            } else {
+                f32::NAN
+            }
+        }
+        _ => (1.0 + m / 1024.0) * 2f32.powi(e - 15),
+    }
 }
 
 impl GridLayers {
     /// A texture array of `layers` RGBA f32 layers of `size`; also a render target.
     pub(crate) fn new(ctx: &GpuContext, size: [u32; 2], layers: u32) -> Result<Self> {
+        Self::with_format(ctx, size, layers, wgpu::TextureFormat::Rgba32Float, false)
+    }
+
+    /// As [`GridLayers::new`] in `format` (RGBA f32 or 8-bit unorm), optionally also a storage
+    /// texture (written by compute shaders).
+    pub(crate) fn with_format(
+        ctx: &GpuContext,
+        size: [u32; 2],
+        layers: u32,
+        format: wgpu::TextureFormat,
+        storage: bool,
+    ) -> Result<Self> {
         let max = ctx.max_texture_2d();
         if size[0] > max || size[1] > max || layers > ctx.max_layers() {
             return Err(Error::TooLarge(format!(
@@ -129,11 +160,16 @@ impl GridLayers {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba32Float,
+            format,
             usage: wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_DST
                 | wgpu::TextureUsages::COPY_SRC
-                | wgpu::TextureUsages::RENDER_ATTACHMENT,
+                | wgpu::TextureUsages::RENDER_ATTACHMENT
+                | if storage {
+                    wgpu::TextureUsages::STORAGE_BINDING
+                } else {
+                    wgpu::TextureUsages::empty()
+                },
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
@@ -145,6 +181,7 @@ impl GridLayers {
             view,
             size,
             layers,
+            format,
         })
     }
 
@@ -198,7 +235,12 @@ impl GridLayers {
         if w == 0 || h == 0 {
             return Ok(Vec::new());
         }
-        let row = (w * 16) as u32;
+        let bpp = match self.format {
+            wgpu::TextureFormat::Rgba32Float => 16,
+            wgpu::TextureFormat::Rgba16Float => 8,
+            _ => 4,
+        };
+        let row = (w * bpp) as u32;
         let padded =
             row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -235,10 +277,21 @@ impl GridLayers {
         );
         ctx.queue.submit([enc.finish()]);
         let raw = ctx.read_f32(&buf, padded as u64 * h as u64)?;
-        let stride = padded as usize / 4;
+        let bytes: &[u8] = bytemuck::cast_slice(&raw);
         let mut out = Vec::with_capacity(w * h * 4);
         for r in 0..h {
-            out.extend_from_slice(&raw[r * stride..r * stride + w * 4]);
+            let line = &bytes[r * padded as usize..r * padded as usize + w * bpp];
+            match bpp {
+                16 => out.extend(
+                    line.chunks_exact(4)
+                        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])),
+                ),
+                8 => out.extend(
+                    line.chunks_exact(2)
+                        .map(|c| f16_to_f32(u16::from_le_bytes([c[0], c[1]]))),
+                ),
+                _ => out.extend(line.iter().map(|&v| v as f32 / 255.0)),
+            }
         }
         Ok(out)
     }

@@ -20,6 +20,7 @@
 mod context;
 mod interleave;
 pub mod triangles;
+pub mod volume;
 
 pub use context::{
     adapters, parse_backends, requested_backends, AdapterSummary, GpuContext, BACKENDS_ENV,
