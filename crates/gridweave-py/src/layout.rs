@@ -1,5 +1,5 @@
 //! Interleaving layouts.
-use crate::{array2, count, rows, to_py};
+use crate::{array2, count, rows, table, to_py};
 use gridweave::{BasisPattern, Layout, Method, PatternKind, Tile};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -90,7 +90,11 @@ impl PyLayout {
             .flat_map(|g| [g.size[0] as i64, g.size[1] as i64])
             .collect();
         let ex: Vec<f64> = g.iter().flat_map(|g| g.extra.clone()).collect();
-        Ok((array2(py, off, 2)?, array2(py, sz, 2)?, array2(py, ex, d)?))
+        Ok((
+            array2(py, off, 2)?,
+            array2(py, sz, 2)?,
+            table(py, ex, g.len(), d)?,
+        ))
     }
 
     /// (positions (M, 2), pixels (M, 2) int64, grid (M,) int64, extra (M, d − 2)).
@@ -112,12 +116,13 @@ impl PyLayout {
             .flat_map(|s| [s.pixel[0] as i64, s.pixel[1] as i64])
             .collect();
         let grid: Vec<i64> = s.iter().map(|s| s.grid as i64).collect();
+        let grid_len = grid.len();
         let ex: Vec<f64> = s.iter().flat_map(|s| s.extra.clone()).collect();
         Ok((
             array2(py, pos, 2)?,
             array2(py, pix, 2)?,
             grid.into_pyarray(py),
-            array2(py, ex, d)?,
+            table(py, ex, grid_len, d)?,
         ))
     }
 

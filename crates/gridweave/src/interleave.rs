@@ -39,7 +39,7 @@ impl Filter {
         self.factor(dx) * self.factor(dy)
     }
     /// One-dimensional factor of the separable weight at offset `t` pixels (1 for the box).
-    /// The GPU interleaver takes these factors from here so its weights are the CPU's.
+    /// The GPU interleaver takes its weights from here, so they are the CPU's.
     #[inline]
     pub fn factor(&self, t: f32) -> f32 {
         match *self {

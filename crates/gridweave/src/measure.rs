@@ -10,7 +10,7 @@ pub use crate::pattern::hex_distance;
 /// Toroidal distance from each point to its nearest other point, in the first `dims`
 /// coordinates of an n × stride row-major array.
 pub fn nearest_distances(points: &[f64], stride: usize, dims: usize) -> Result<Vec<f64>> {
-    if stride == 0 || points.len() % stride != 0 || dims == 0 || dims > stride {
+    if stride == 0 || !points.len().is_multiple_of(stride) || dims == 0 || dims > stride {
         return Err(invalid(
             "nearest_distances needs an n × d array and 1 ≤ dims ≤ d",
         ));
@@ -45,7 +45,7 @@ pub fn min_distances(p: &BasisPattern) -> Result<(f64, f64)> {
 }
 
 fn check(points: &[f64], dims: usize) -> Result<usize> {
-    if dims == 0 || points.is_empty() || points.len() % dims != 0 {
+    if dims == 0 || points.is_empty() || !points.len().is_multiple_of(dims) {
         return Err(invalid("a discrepancy needs a non-empty n × d array"));
     }
     Ok(points.len() / dims)

@@ -222,7 +222,7 @@ impl BasisPattern {
                 "a basis pattern needs at least 2 dimensions, got {dims}"
             )));
         }
-        if points.is_empty() || points.len() % dims != 0 {
+        if points.is_empty() || !points.len().is_multiple_of(dims) {
             return Err(invalid(format!(
                 "a basis pattern needs a non-empty n × {dims} array, got {} values",
                 points.len()
@@ -277,7 +277,7 @@ pub(crate) fn unit(x: f64) -> f64 {
 /// Near-square factorization n = nx · ny with nx ≥ ny, ny the largest divisor ≤ √n.
 pub(crate) fn near_square(n: usize) -> (usize, usize) {
     let mut ny = (n as f64).sqrt().floor() as usize;
-    while ny > 1 && n % ny != 0 {
+    while ny > 1 && !n.is_multiple_of(ny) {
         ny -= 1;
     }
     let ny = ny.max(1);
