@@ -19,6 +19,8 @@
 
 mod context;
 mod interleave;
+#[cfg(feature = "raster")]
+mod raster_scene;
 pub mod triangles;
 pub mod volume;
 

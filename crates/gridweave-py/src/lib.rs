@@ -4,6 +4,7 @@ use numpy::{Element, IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonly
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
+mod gpu;
 mod layout;
 mod patterns;
 
@@ -63,5 +64,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(version, m)?)?;
     patterns::register(m)?;
     layout::register(m)?;
+    gpu::register(m)?;
     Ok(())
 }

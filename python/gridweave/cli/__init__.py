@@ -12,7 +12,7 @@ import traceback
 from gridweave.errors import UsageError
 
 # Subcommand modules, in the order --help lists them.
-COMMANDS: tuple[str, ...] = ("pattern", "layout", "analyze", "figure", "bench", "demo")
+COMMANDS: tuple[str, ...] = ("pattern", "layout", "analyze", "figure", "bench", "demo", "info")
 
 
 class _Parser(argparse.ArgumentParser):
