@@ -1,27 +1,56 @@
 //! GPU against the CPU grid rasterizer (gridweave::raster::GridRaster, issue 3) on the
 //! built-in scenes, same layouts (feature `raster`).
 //!
-//! Tolerance and why: both sides snap to 1/256 of a pixel and use a top-left rule, but the
-//! CPU snaps screen coordinates while the GPU snaps low-resolution coordinates (spacing/256
-//! screen pixels) and interpolates depth in f32. So samples may differ only within
-//! `spacing / 16` pixels of a triangle edge (the Vulkan minimum of 4 sub-pixel bits) or at
-//! near depth ties; we assert that at most 2 % of the samples differ (a bound on the share
-//! of samples near edges in these scenes, measured below) and that the interleaved images'
-//! mean absolute difference is below 2e-3.
+//! Tolerance and why: both sides snap to 1/256 of a pixel and use a top-left fill rule, but
+//! the CPU snaps screen coordinates while the GPU snaps low-resolution coordinates
+//! (spacing/256 screen pixels) and interpolates depth in f32. So a sample may differ only
+//! where it is ambiguous: within `spacing / 16 + 1/256` pixels of an edge of a screen
+//! triangle (the Vulkan minimum of 4 sub-pixel bits, plus the CPU's snapping) or where two
+//! covering triangles' depths are within 1e-4. Every differing sample must be ambiguous; and
+//! since a differing sample moves its pixel by at most 1/count per channel (colours in
+//! [0, 1]), the interleaved images' mean absolute difference is at most
+//! spp · (differing samples) / (all samples).
 #![cfg(feature = "raster")]
 mod common;
 use gridweave::raster::{builtin, GridRaster, BUILTINS};
 use gridweave::{Filter, GridRenderer, Layout, Method, PatternKind};
-use gridweave_gpu::TriangleRenderer;
+use gridweave_gpu::triangles::grid_time_lens;
+use gridweave_gpu::{ScreenTriangle, TriangleRenderer, TriangleScene};
+
+fn edge_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    ((p[0] - a[0] - t * dx).powi(2) + (p[1] - a[1] - t * dy).powi(2)).sqrt()
+}
+
+fn ambiguous(tris: &[ScreenTriangle], p: [f64; 2], eps: f64) -> bool {
+    let mut depths = Vec::new();
+    for t in tris {
+        let v = t.p.map(|q| [q[0] as f64, q[1] as f64, q[2] as f64]);
+        if (0..3).any(|e| edge_distance(p, [v[e][0], v[e][1]], [v[(e + 1) % 3][0], v[(e + 1) % 3][1]]) < eps) {
+            return true;
+        }
+        let cross = |a: [f64; 3], b: [f64; 3]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+        let e = [cross(v[1], v[2]), cross(v[2], v[0]), cross(v[0], v[1])];
+        let area = e[0] + e[1] + e[2];
+        if area != 0.0 && e.iter().all(|x| x * area.signum() > 0.0) {
+            depths.push((e[0] * v[0][2] + e[1] * v[1][2] + e[2] * v[2][2]) / area);
+        }
+    }
+    depths.sort_by(f64::total_cmp);
+    depths.windows(2).any(|w| w[1] - w[0] < 1e-4)
+}
 
 #[test]
 fn builtin_scenes_agree_with_the_cpu_rasterizer() {
     let Some(ctx) = common::ctx() else { return };
     let size = [96, 64];
-    for name in BUILTINS {
+    let spp = 4;
+    for (name, _) in BUILTINS {
         let scene = builtin(name).unwrap();
-        let dims = scene.sample_dims();
-        let layout = Layout::for_method(Method::Interleaved, PatternKind::BlueNoise, 4, dims, 3.0, size, 5).unwrap();
+        let layout = Layout::for_method(Method::Interleaved, PatternKind::BlueNoise, spp, scene.sample_dims(), 3.0, size, 5)
+            .unwrap();
         let cpu = GridRaster::new(&scene, size).unwrap();
         let gpu = TriangleRenderer::new(&ctx, &scene, size).unwrap();
         let (mut differ, mut total) = (0usize, 0usize);
@@ -30,14 +59,23 @@ fn builtin_scenes_agree_with_the_cpu_rasterizer() {
             let mut b = vec![0.0f32; g.len() * 4];
             cpu.render_grid(g, &mut a).unwrap();
             gpu.render_grid(g, &mut b).unwrap();
-            total += g.len();
-            differ += a.chunks(4).zip(b.chunks(4)).filter(|(x, y)| x != y).count();
+            let (time, lens) = grid_time_lens(g);
+            let tris = TriangleScene::screen_triangles(&scene, size, time, lens);
+            let eps = g.spacing[0].max(g.spacing[1]) / 16.0 + 1.0 / 256.0;
+            for s in 0..g.len() {
+                total += 1;
+                if a[s * 4..s * 4 + 4] != b[s * 4..s * 4 + 4] {
+                    differ += 1;
+                    let p = g.position(s % g.size[0], s / g.size[0]);
+                    assert!(ambiguous(&tris, p, eps), "{name}: grid {} sample at {p:?} differs but is not near an edge", g.index);
+                }
+            }
         }
         let want = gridweave::interleave::render_grids(&layout, &cpu, Filter::Box).unwrap();
         let got = gpu.render_layout(&layout, Filter::Box).unwrap();
         let mad = want.iter().zip(&got).map(|(a, b)| (a - b).abs()).sum::<f32>() / want.len() as f32;
-        eprintln!("{name}: {differ} of {total} samples differ, mean abs difference {mad:.2e}");
-        assert!((differ as f64) <= 0.02 * total as f64, "{name}: {differ} of {total} samples differ");
-        assert!(mad < 2e-3, "{name}: mean abs difference {mad}");
+        let bound = spp as f32 * differ as f32 / total as f32;
+        eprintln!("{name}: {differ} of {total} samples differ (all near edges), mean abs difference {mad:.2e} (bound {bound:.2e})");
+        assert!(mad <= bound + 1e-7, "{name}: mean abs difference {mad} above {bound}");
     }
 }
