@@ -70,7 +70,7 @@ def test_interleave_rejects_wrong_shapes():
 def test_triangle_render_covers_what_it_should():
     # half-plane triangle: pixels well inside are the colour, well outside the background
     size = (32, 24)
-    lay = Layout.for_method("interleaved", "blue-noise", spp=4, tile=3, size=size, seed=2)
+    lay = Layout.for_method("interleaved", 4, tile=3, size=size, seed=2)
     tri = np.array([[[-8, -8, 0.5], [40, -8, 0.5], [-8, 40, 0.5]]], np.float32)  # x + y < 32
     img = gpu.render_triangles(lay, tri, np.array([[1, 0.5, 0.25, 1]], np.float32), background=(0, 0, 0, 1))
     yy, xx = np.mgrid[0:24, 0:32]
@@ -84,7 +84,7 @@ def test_triangle_render_covers_what_it_should():
 
 @needs_gpu
 def test_independent_method_is_refused():
-    lay = Layout.for_method("independent", "random", spp=2, size=(4, 4))
+    lay = Layout.for_method("independent", 2, pattern="random", size=(4, 4))
     with pytest.raises(UsageError, match="independent"):
         gpu.render_triangles(lay, np.zeros((1, 3, 3), np.float32), np.ones((1, 4), np.float32))
 

@@ -148,7 +148,7 @@ def render_triangles(layout: Layout, triangles: np.ndarray, colors: np.ndarray,
     --------
     >>> import numpy as np
     >>> from gridweave import Layout
-    >>> lay = Layout.for_method("interleaved", "blue-noise", spp=4, tile=2, size=(8, 8))
+    >>> lay = Layout.for_method("interleaved", 4, tile=2, size=(8, 8))
     >>> tri = np.array([[[0, 0, 0.5], [8, 0, 0.5], [0, 8, 0.5]]], np.float32)
     >>> img = render_triangles(lay, tri, np.array([[1, 0, 0, 1]], np.float32)) if available() else None
     >>> img is None or img.shape == (8, 8, 4)

@@ -14,7 +14,16 @@ struct Triangles(Vec<ScreenTriangle>);
 impl TriangleScene for Triangles {
     fn screen_triangles(&self, size: [usize; 2], _t: f64, _l: [f64; 2]) -> Vec<ScreenTriangle> {
         let (w, h) = (size[0] as f32, size[1] as f32);
-        self.0.iter().map(|t| ScreenTriangle { p: t.p.map(|v| [v[0] * w, v[1] * h, v[2]]), color: t.color }).collect()
+        self.0
+            .iter()
+            .map(|t| ScreenTriangle {
+                p: t.p.map(|v| [v[0] * w, v[1] * h, v[2]]),
+                color: t.color,
+            })
+            .collect()
+    }
+    fn is_static(&self) -> bool {
+        true
     }
 }
 
@@ -27,10 +36,17 @@ fn scene(n: usize) -> Triangles {
             .map(|k| {
                 let (cx, cy, r) = (u(k, 0), u(k, 1), 0.01 + 0.06 * u(k, 2));
                 let p = [0, 1, 2].map(|v| {
-                    let a = 6.2832 * (u(k, 3 + v) + v as f32 / 3.0);
-                    [cx + r * a.cos() * (0.3 + u(k, 6 + v)), cy + r * a.sin(), u(k, 9)]
+                    let a = std::f32::consts::TAU * (u(k, 3 + v) + v as f32 / 3.0);
+                    [
+                        cx + r * a.cos() * (0.3 + u(k, 6 + v)),
+                        cy + r * a.sin(),
+                        u(k, 9),
+                    ]
                 });
-                ScreenTriangle { p, color: [u(k, 10), u(k, 11), u(k, 12), 1.0] }
+                ScreenTriangle {
+                    p,
+                    color: [u(k, 10), u(k, 11), u(k, 12), 1.0],
+                }
             })
             .collect(),
     )
@@ -50,17 +66,33 @@ fn best(repeat: usize, mut f: impl FnMut() -> Vec<f32>) -> (f64, Vec<f32>) {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
-    let arg = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
+    let arg = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
     let repeat: usize = arg("--repeat").map_or(Ok(3), |v| v.parse())?;
     let ctx = GpuContext::new()?;
     let a = ctx.adapter();
-    println!("adapter: {} [{}, {}] {}", a.name, a.backend, a.device_type, a.driver);
+    println!(
+        "adapter: {} [{}, {}] {}",
+        a.name, a.backend, a.device_type, a.driver
+    );
 
     // 1. agreement: GPU layers read back and interleaved on the CPU = the GPU interleave pass
     let size = if quick { [480, 270] } else { [1920, 1080] };
     let sc = scene(4000);
     let r = TriangleRenderer::new(&ctx, &sc, size)?;
-    let lay = Layout::for_method(Method::Interleaved, PatternKind::BlueNoise, 16, 2, 4.0, size, 1)?;
+    let lay = Layout::for_method(
+        Method::Interleaved,
+        PatternKind::BlueNoise,
+        16,
+        2,
+        4.0,
+        size,
+        1,
+    )?;
     let gpu = r.render_layout(&lay, Filter::Box)?;
     let check: Vec<&Grid> = lay.grids().iter().collect();
     let mut il = Interleaver::new(size, Filter::Box)?;
@@ -72,26 +104,58 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 gridweave::GridRenderer::render_grid(&r, g, &mut out).map(|_| out)
             })
             .collect::<Result<_, _>>()?;
-        let pairs: Vec<(&Grid, &[f32])> = chunk.iter().zip(&imgs).map(|(g, i)| (*g, i.as_slice())).collect();
+        let pairs: Vec<(&Grid, &[f32])> = chunk
+            .iter()
+            .zip(&imgs)
+            .map(|(g, i)| (*g, i.as_slice()))
+            .collect();
         il.add_grids(&pairs)?;
     }
     let cpu = il.finish();
-    let same = cpu.iter().zip(&gpu).all(|(a, b)| a.to_bits() == b.to_bits());
-    println!("agreement: GPU interleave pass vs CPU Interleaver on the same {} grid images: {}", lay.grids().len(), if same { "bit-identical" } else { "DIFFERENT" });
+    let same = cpu
+        .iter()
+        .zip(&gpu)
+        .all(|(a, b)| a.to_bits() == b.to_bits());
+    println!(
+        "agreement: GPU interleave pass vs CPU Interleaver on the same {} grid images: {}",
+        lay.grids().len(),
+        if same { "bit-identical" } else { "DIFFERENT" }
+    );
     if !same {
         return Err("the GPU interleave pass differs from the CPU interleaver".into());
     }
 
     // 2. triangles: 16 spp, accumulation (16 full-resolution grids) vs interleaved 4 × 4 tile
-    println!("\ntriangles ({} random triangles, depth test), {} × {}, 16 spp:", sc.0.len(), size[0], size[1]);
-    let mut times = Vec::new();
-    for (name, method, tile) in [("accumulation", Method::Accumulation, 1.0), ("interleaved 4x4", Method::Interleaved, 4.0)] {
-        let lay = Layout::for_method(method, PatternKind::BlueNoise, 16, 2, tile, size, 1)?;
-        let (t, _) = best(repeat, || r.render_layout(&lay, Filter::Box).expect("render"));
-        println!("  {name:16} {:4} grids  {:8.1} ms  {:7.2} fps", lay.grids().len(), t * 1e3, 1.0 / t);
-        times.push(t);
+    //    (256 grids of 1/16 the pixels: the same fill, 16 times the geometry)
+    for n in [200usize, 4000] {
+        let sc = scene(n);
+        let r = TriangleRenderer::new(&ctx, &sc, size)?;
+        println!(
+            "\ntriangles ({n} random triangles, depth test), {} × {}, 16 spp:",
+            size[0], size[1]
+        );
+        let mut times = Vec::new();
+        for (name, method, tile) in [
+            ("accumulation", Method::Accumulation, 1.0),
+            ("interleaved 4x4", Method::Interleaved, 4.0),
+        ] {
+            let lay = Layout::for_method(method, PatternKind::BlueNoise, 16, 2, tile, size, 1)?;
+            let (t, _) = best(repeat, || {
+                r.render_layout(&lay, Filter::Box).expect("render")
+            });
+            println!(
+                "  {name:16} {:4} grids  {:8.1} ms  {:7.2} fps",
+                lay.grids().len(),
+                t * 1e3,
+                1.0 / t
+            );
+            times.push(t);
+        }
+        println!(
+            "  interleaved / accumulation time: {:.3}",
+            times[1] / times[0]
+        );
     }
-    println!("  interleaved / accumulation time: {:.3}", times[1] / times[0]);
 
     // 3. volumes: CThead (256 × 256 × 113, spacing 1:1:2) sliced at 512 × 512
     let Some(path) = arg("--cthead") else {
@@ -101,17 +165,38 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let raw = std::fs::read(&path)?;
     let dims = [256usize, 256, 113];
     if raw.len() != dims[0] * dims[1] * dims[2] * 2 {
-        return Err(format!("{path}: {} bytes, expected 256 × 256 × 113 uint16", raw.len()).into());
+        return Err(format!(
+            "{path}: {} bytes, expected 256 × 256 × 113 uint16",
+            raw.len()
+        )
+        .into());
     }
-    let data: Vec<f32> = raw.chunks_exact(2).map(|c| u16::from_be_bytes([c[0], c[1]]) as f32 / 3272.0).collect();
+    let data: Vec<f32> = raw
+        .chunks_exact(2)
+        .map(|c| u16::from_be_bytes([c[0], c[1]]) as f32 / 3272.0)
+        .collect();
     let vsize = if quick { [128, 128] } else { [512, 512] };
     let vol = GpuVolume::new(&ctx, dims, [1.0, 1.0, 2.0], &data)?;
-    println!("\nvolume CThead {dims:?}, {} × {}, orthographic, front view:", vsize[0], vsize[1]);
-    println!("  {:>6}  {:>12} {:>12} {:>12}  {:>8}", "planes", "plain ms", "2x2 ms", "raymarch ms", "2x2/plain");
+    println!(
+        "\nvolume CThead {dims:?}, {} × {}, orthographic, front view:",
+        vsize[0], vsize[1]
+    );
+    println!(
+        "  {:>6}  {:>12} {:>12} {:>12}  {:>8}",
+        "planes", "plain ms", "2x2 ms", "raymarch ms", "2x2/plain"
+    );
     for planes in [20usize, 60, 120] {
         let cam = OrthoCamera::new([0.0, -1.0, 0.0], None, vsize, vol.radius())?;
         // bone-like ramp, opacities for one plane spacing (reference distance 1 voxel)
-        let probe = VolumeRenderer::new(&vol, &[[0.0; 4]; 2], cam.clone(), VolumeMethod::Slices, planes, false, 1.0)?;
+        let probe = VolumeRenderer::new(
+            &vol,
+            &[[0.0; 4]; 2],
+            cam.clone(),
+            VolumeMethod::Slices,
+            planes,
+            false,
+            1.0,
+        )?;
         let ratio = probe.plane_spacing();
         let lut: Vec<[f32; 4]> = (0..4096)
             .map(|i| {
@@ -122,20 +207,42 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect();
         let mut row = Vec::new();
-        for (m, method) in [(1usize, VolumeMethod::Slices), (2, VolumeMethod::Slices), (2, VolumeMethod::RayMarch)] {
-            let offs: Vec<f64> = if m == 1 { vec![0.0] } else { vec![0.125, 0.625, 0.875, 0.375] };
+        for (m, method) in [
+            (1usize, VolumeMethod::Slices),
+            (2, VolumeMethod::Slices),
+            (2, VolumeMethod::RayMarch),
+        ] {
+            let offs: Vec<f64> = if m == 1 {
+                vec![0.0]
+            } else {
+                vec![0.125, 0.625, 0.875, 0.375]
+            };
             let mut pts = Vec::new();
             for j in 0..m {
                 for i in 0..m {
-                    pts.extend([(i as f64 + 0.5) / m as f64, (j as f64 + 0.5) / m as f64, offs[j * m + i]]);
+                    pts.extend([
+                        (i as f64 + 0.5) / m as f64,
+                        (j as f64 + 0.5) / m as f64,
+                        offs[j * m + i],
+                    ]);
                 }
             }
-            let lay = Layout::new(gridweave::BasisPattern::new(pts, 3)?, gridweave::Tile::square(m as f64)?, vsize)?;
+            let lay = Layout::new(
+                gridweave::BasisPattern::new(pts, 3)?,
+                gridweave::Tile::square(m as f64)?,
+                vsize,
+            )?;
             let vr = VolumeRenderer::new(&vol, &lut, cam.clone(), method, planes, false, 0.999)?;
             let (t, _) = best(repeat, || vr.render_layout(&lay).expect("render"));
             row.push(t);
         }
-        println!("  {planes:>6}  {:>12.1} {:>12.1} {:>12.1}  {:>8.3}", row[0] * 1e3, row[1] * 1e3, row[2] * 1e3, row[1] / row[0]);
+        println!(
+            "  {planes:>6}  {:>12.1} {:>12.1} {:>12.1}  {:>8.3}",
+            row[0] * 1e3,
+            row[1] * 1e3,
+            row[2] * 1e3,
+            row[1] / row[0]
+        );
     }
     Ok(())
 }

@@ -130,15 +130,30 @@ impl GpuContext {
         if backends.is_empty() {
             return Err(no_adapter(format!("{BACKENDS_ENV} selects no backend")));
         }
-        let inst = instance(backends);
-        let opts = wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            apply_limit_buckets: false,
-        };
-        let adapter = pollster::block_on(inst.request_adapter(&opts))
-            .map_err(|e| no_adapter(format!("backends {backends:?}: {e}")))?;
+        // native APIs first (Vulkan, Metal, DX12); OpenGL only when none of them has an adapter
+        let primary = backends - wgpu::Backends::GL;
+        let mut tried = Vec::new();
+        let mut found = None;
+        for b in [primary, backends & wgpu::Backends::GL] {
+            if b.is_empty() {
+                continue;
+            }
+            let inst = instance(b);
+            let opts = wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                apply_limit_buckets: false,
+            };
+            match pollster::block_on(inst.request_adapter(&opts)) {
+                Ok(a) => {
+                    found = Some(a);
+                    break;
+                }
+                Err(e) => tried.push(format!("{b:?}: {e}")),
+            }
+        }
+        let adapter = found.ok_or_else(|| no_adapter(tried.join("; ")))?;
         // The adapter's own limits: grid batches and volumes are sized by them.
         let limits = adapter.limits();
         // f32 blending (volume slices composited in a float framebuffer) where the adapter has it
@@ -171,7 +186,7 @@ impl GpuContext {
 
     /// Largest storage buffer binding in bytes.
     pub(crate) fn max_binding(&self) -> u64 {
-        (self.limits.max_storage_buffer_binding_size as u64).min(self.limits.max_buffer_size)
+        self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size)
     }
 
     /// Largest number of texture-array layers.

@@ -9,7 +9,10 @@ impl TriangleScene for Scene {
     fn screen_triangles(&self, size: [usize; 2], time: f64, lens: [f64; 2]) -> Vec<ScreenTriangle> {
         Scene::screen_triangles(self, size, time, lens)
             .into_iter()
-            .map(|t| ScreenTriangle { p: t.p, color: t.color })
+            .map(|t| ScreenTriangle {
+                p: t.p,
+                color: t.color,
+            })
             .collect()
     }
     fn background(&self) -> [f32; 4] {
@@ -17,5 +20,8 @@ impl TriangleScene for Scene {
     }
     fn depth_test(&self) -> bool {
         !self.is_flat()
+    }
+    fn is_static(&self) -> bool {
+        !self.has_motion() && !self.has_lens()
     }
 }

@@ -32,6 +32,11 @@ pub trait TriangleScene: Sync {
     fn depth_test(&self) -> bool {
         true
     }
+    /// True when the triangles do not depend on time and lens (one vertex buffer serves
+    /// every grid).
+    fn is_static(&self) -> bool {
+        false
+    }
 }
 
 /// A grid's time and lens position from its extra dimensions (dimension 2: time, 3 and 4:
@@ -58,6 +63,40 @@ struct GridView {
     zrange: [f32; 2],
     zbias: [f32; 2],
     pad: [f32; 2],
+}
+
+/// Appends triangles as vertices; returns their vertex range and the depth map (offset,
+/// scale, bias): the identity for the contract's depths in [0, 1), else an affine map into
+/// (0, 1).
+fn push_triangles(
+    verts: &mut Vec<Vertex>,
+    tris: &[ScreenTriangle],
+) -> Result<(std::ops::Range<u32>, [f32; 3])> {
+    let start = verts.len() as u32;
+    let (mut zmin, mut zmax) = (f32::INFINITY, f32::NEG_INFINITY);
+    for t in tris {
+        for v in &t.p {
+            if !v.iter().all(|c| c.is_finite()) {
+                return Err(Error::InvalidArgument(format!(
+                    "the scene produced a non-finite vertex {v:?}"
+                )));
+            }
+            zmin = zmin.min(v[2]);
+            zmax = zmax.max(v[2]);
+            verts.push(Vertex {
+                p: *v,
+                color: t.color,
+            });
+        }
+    }
+    // identity keeps depth ties the CPU's
+    let zrange = if zmin >= 0.0 && zmax < 1.0 || !zmin.is_finite() {
+        [0.0, 1.0, 0.0]
+    } else {
+        let span = if zmax > zmin { zmax - zmin } else { 1.0 };
+        [zmin, 0.999 / span, 0.0005]
+    };
+    Ok((start..verts.len() as u32, zrange))
 }
 
 /// Renders a [`TriangleScene`] grid by grid on the GPU.
@@ -174,35 +213,27 @@ impl<'a> TriangleRenderer<'a> {
         let mut uniforms = vec![0u8; align * grids.len().max(1)];
         let mut verts: Vec<Vertex> = Vec::new();
         let mut ranges = Vec::with_capacity(grids.len());
+        // a static scene's triangles are the same for every grid: one copy serves them all
+        let shared = if self.scene.is_static() {
+            Some(push_triangles(
+                &mut verts,
+                &self.scene.screen_triangles(self.size, 0.5, [0.5, 0.5]),
+            )?)
+        } else {
+            None
+        };
         for (k, g) in grids.iter().enumerate() {
-            let (time, lens) = grid_time_lens(g);
-            let tris = self.scene.screen_triangles(self.size, time, lens);
-            let start = verts.len() as u32;
-            let (mut zmin, mut zmax) = (f32::INFINITY, f32::NEG_INFINITY);
-            for t in &tris {
-                for v in &t.p {
-                    if !v.iter().all(|c| c.is_finite()) {
-                        return Err(Error::InvalidArgument(format!(
-                            "the scene produced a non-finite vertex {v:?}"
-                        )));
-                    }
-                    zmin = zmin.min(v[2]);
-                    zmax = zmax.max(v[2]);
-                    verts.push(Vertex {
-                        p: *v,
-                        color: t.color,
-                    });
+            let (range, zrange) = match &shared {
+                Some(s) => s.clone(),
+                None => {
+                    let (time, lens) = grid_time_lens(g);
+                    push_triangles(
+                        &mut verts,
+                        &self.scene.screen_triangles(self.size, time, lens),
+                    )?
                 }
-            }
-            ranges.push(start..verts.len() as u32);
-            // the contract's depths lie in [0, 1] and pass unchanged (so depth ties are the
-            // CPU's); anything else is mapped affinely inside (0, 1)
-            let zrange = if zmin >= 0.0 && zmax < 1.0 || !zmin.is_finite() {
-                [0.0, 1.0, 0.0]
-            } else {
-                let span = if zmax > zmin { zmax - zmin } else { 1.0 };
-                [zmin, 0.999 / span, 0.0005]
             };
+            ranges.push(range);
             let view = GridView {
                 offset: [g.offset[0] as f32, g.offset[1] as f32],
                 spacing: [g.spacing[0] as f32, g.spacing[1] as f32],

@@ -20,7 +20,11 @@ use gridweave_gpu::{ScreenTriangle, TriangleRenderer, TriangleScene};
 fn edge_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     ((p[0] - a[0] - t * dx).powi(2) + (p[1] - a[1] - t * dy).powi(2)).sqrt()
 }
 
@@ -28,10 +32,18 @@ fn ambiguous(tris: &[ScreenTriangle], p: [f64; 2], eps: f64) -> bool {
     let mut depths = Vec::new();
     for t in tris {
         let v = t.p.map(|q| [q[0] as f64, q[1] as f64, q[2] as f64]);
-        if (0..3).any(|e| edge_distance(p, [v[e][0], v[e][1]], [v[(e + 1) % 3][0], v[(e + 1) % 3][1]]) < eps) {
+        if (0..3).any(|e| {
+            edge_distance(
+                p,
+                [v[e][0], v[e][1]],
+                [v[(e + 1) % 3][0], v[(e + 1) % 3][1]],
+            ) < eps
+        }) {
             return true;
         }
-        let cross = |a: [f64; 3], b: [f64; 3]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+        let cross = |a: [f64; 3], b: [f64; 3]| {
+            (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+        };
         let e = [cross(v[1], v[2]), cross(v[2], v[0]), cross(v[0], v[1])];
         let area = e[0] + e[1] + e[2];
         if area != 0.0 && e.iter().all(|x| x * area.signum() > 0.0) {
@@ -49,8 +61,16 @@ fn builtin_scenes_agree_with_the_cpu_rasterizer() {
     let spp = 4;
     for (name, _) in BUILTINS {
         let scene = builtin(name).unwrap();
-        let layout = Layout::for_method(Method::Interleaved, PatternKind::BlueNoise, spp, scene.sample_dims(), 3.0, size, 5)
-            .unwrap();
+        let layout = Layout::for_method(
+            Method::Interleaved,
+            PatternKind::BlueNoise,
+            spp,
+            scene.sample_dims(),
+            3.0,
+            size,
+            5,
+        )
+        .unwrap();
         let cpu = GridRaster::new(&scene, size).unwrap();
         let gpu = TriangleRenderer::new(&ctx, &scene, size).unwrap();
         let (mut differ, mut total) = (0usize, 0usize);
@@ -67,15 +87,27 @@ fn builtin_scenes_agree_with_the_cpu_rasterizer() {
                 if a[s * 4..s * 4 + 4] != b[s * 4..s * 4 + 4] {
                     differ += 1;
                     let p = g.position(s % g.size[0], s / g.size[0]);
-                    assert!(ambiguous(&tris, p, eps), "{name}: grid {} sample at {p:?} differs but is not near an edge", g.index);
+                    assert!(
+                        ambiguous(&tris, p, eps),
+                        "{name}: grid {} sample at {p:?} differs but is not near an edge",
+                        g.index
+                    );
                 }
             }
         }
         let want = gridweave::interleave::render_grids(&layout, &cpu, Filter::Box).unwrap();
         let got = gpu.render_layout(&layout, Filter::Box).unwrap();
-        let mad = want.iter().zip(&got).map(|(a, b)| (a - b).abs()).sum::<f32>() / want.len() as f32;
+        let mad = want
+            .iter()
+            .zip(&got)
+            .map(|(a, b)| (a - b).abs())
+            .sum::<f32>()
+            / want.len() as f32;
         let bound = spp as f32 * differ as f32 / total as f32;
         eprintln!("{name}: {differ} of {total} samples differ (all near edges), mean abs difference {mad:.2e} (bound {bound:.2e})");
-        assert!(mad <= bound + 1e-7, "{name}: mean abs difference {mad} above {bound}");
+        assert!(
+            mad <= bound + 1e-7,
+            "{name}: mean abs difference {mad} above {bound}"
+        );
     }
 }

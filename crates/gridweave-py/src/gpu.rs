@@ -6,7 +6,9 @@ use crate::to_py;
 use gridweave::{Error, Filter, Grid, Layout};
 use gridweave_gpu::volume::{GpuVolume, OrthoCamera, VolumeMethod, VolumeRenderer};
 use gridweave_gpu::{GpuContext, ScreenTriangle, TriangleRenderer, TriangleScene};
-use numpy::{IntoPyArray, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{
+    IntoPyArray, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
+};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -37,7 +39,11 @@ fn gpu_err(e: Error) -> PyErr {
     }
 }
 
-fn image<'py>(py: Python<'py>, v: Vec<f32>, size: [usize; 2]) -> PyResult<Bound<'py, PyArray3<f32>>> {
+fn image<'py>(
+    py: Python<'py>,
+    v: Vec<f32>,
+    size: [usize; 2],
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
     v.into_pyarray(py).reshape([size[1], size[0], 4])
 }
 
@@ -121,7 +127,12 @@ fn gpu_interleave<'py>(
     let out = py
         .detach(|| {
             let ctx = context()?;
-            let pairs: Vec<(&Grid, &[f32])> = l.grids().iter().zip(&data).map(|(g, d)| (g, d.as_slice())).collect();
+            let pairs: Vec<(&Grid, &[f32])> = l
+                .grids()
+                .iter()
+                .zip(&data)
+                .map(|(g, d)| (g, d.as_slice()))
+                .collect();
             gridweave_gpu::interleave(&ctx, size, f, &pairs)
         })
         .map_err(gpu_err)?;
@@ -136,7 +147,12 @@ struct StaticTriangles {
 }
 
 impl TriangleScene for StaticTriangles {
-    fn screen_triangles(&self, _size: [usize; 2], _time: f64, _lens: [f64; 2]) -> Vec<ScreenTriangle> {
+    fn screen_triangles(
+        &self,
+        _size: [usize; 2],
+        _time: f64,
+        _lens: [f64; 2],
+    ) -> Vec<ScreenTriangle> {
         self.tris.clone()
     }
     fn background(&self) -> [f32; 4] {
@@ -144,6 +160,9 @@ impl TriangleScene for StaticTriangles {
     }
     fn depth_test(&self) -> bool {
         self.depth
+    }
+    fn is_static(&self) -> bool {
+        true
     }
 }
 
@@ -174,7 +193,9 @@ fn gpu_render_triangles<'py>(
         )));
     }
     if t.iter().chain(c.iter()).any(|v| !v.is_finite()) {
-        return Err(PyValueError::new_err("triangles and colors must be finite (no NaN or infinity)"));
+        return Err(PyValueError::new_err(
+            "triangles and colors must be finite (no NaN or infinity)",
+        ));
     }
     let tris = (0..t.shape()[0])
         .map(|k| ScreenTriangle {
@@ -182,7 +203,11 @@ fn gpu_render_triangles<'py>(
             color: [c[[k, 0]], c[[k, 1]], c[[k, 2]], c[[k, 3]]],
         })
         .collect();
-    let scene = StaticTriangles { tris, background, depth: depth_test };
+    let scene = StaticTriangles {
+        tris,
+        background,
+        depth: depth_test,
+    };
     let size = l.size();
     let out = py
         .detach(|| {
@@ -219,27 +244,48 @@ fn gpu_render_volume<'py>(
     let data: Vec<f32> = v.iter().copied().collect();
     let la = lut.as_array();
     if la.ndim() != 2 || la.shape()[1] != 4 {
-        return Err(PyValueError::new_err(format!("the lookup table must be (L, 4), got {:?}", la.shape())));
+        return Err(PyValueError::new_err(format!(
+            "the lookup table must be (L, 4), got {:?}",
+            la.shape()
+        )));
     }
-    let lut: Vec<[f32; 4]> = la.rows().into_iter().map(|r| [r[0], r[1], r[2], r[3]]).collect();
+    let lut: Vec<[f32; 4]> = la
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2], r[3]])
+        .collect();
     let method = match method.trim().to_ascii_lowercase().as_str() {
         "slices" | "slicing" | "interleaved" => VolumeMethod::Slices,
         "raymarch" | "ray-march" | "raymarching" => VolumeMethod::RayMarch,
-        other => return Err(PyValueError::new_err(format!("unknown GPU volume method '{other}'; use slices or raymarch"))),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown GPU volume method '{other}'; use slices or raymarch"
+            )))
+        }
     };
     let planes = crate::count("planes", planes, 1)?;
-    let size = [crate::count("width", size.0, 1)?, crate::count("height", size.1, 1)?];
+    let size = [
+        crate::count("width", size.0, 1)?,
+        crate::count("height", size.1, 1)?,
+    ];
     let offs: Vec<f64> = offsets.as_array().iter().copied().collect();
     let m = (offs.len() as f64).sqrt().round() as usize;
     if m == 0 || m * m != offs.len() {
-        return Err(PyValueError::new_err(format!("{} depth offsets: need m² for an m × m tile", offs.len())));
+        return Err(PyValueError::new_err(format!(
+            "{} depth offsets: need m² for an m × m tile",
+            offs.len()
+        )));
     }
     let out = py
         .detach(|| {
             let mut pts = Vec::with_capacity(3 * m * m);
             for j in 0..m {
                 for i in 0..m {
-                    pts.extend([(i as f64 + 0.5) / m as f64, (j as f64 + 0.5) / m as f64, offs[j * m + i]]);
+                    pts.extend([
+                        (i as f64 + 0.5) / m as f64,
+                        (j as f64 + 0.5) / m as f64,
+                        offs[j * m + i],
+                    ]);
                 }
             }
             let pattern = gridweave::BasisPattern::new(pts, 3)?;
@@ -247,7 +293,8 @@ fn gpu_render_volume<'py>(
             let ctx = context()?;
             let vol = GpuVolume::new(&ctx, dims, spacing, &data)?;
             let cam = OrthoCamera::new(view, up, size, vol.radius())?;
-            VolumeRenderer::new(&vol, &lut, cam, method, planes, bits8, early_termination)?.render_layout(&layout)
+            VolumeRenderer::new(&vol, &lut, cam, method, planes, bits8, early_termination)?
+                .render_layout(&layout)
         })
         .map_err(gpu_err)?;
     image(py, out, size)

@@ -26,7 +26,7 @@ def collect() -> dict:
     Examples
     --------
     >>> sorted(collect())
-    ['adapters', 'cpu_threads', 'gpu_error', 'native_version', 'platform', 'python', 'version']
+    ['adapters', 'cpu_threads', 'gpu_adapter', 'gpu_error', 'native_version', 'platform', 'python', 'version']
     """
     import gridweave
     from gridweave import _native, gpu
@@ -39,12 +39,12 @@ def collect() -> dict:
         "platform": platform.platform(),
         "cpu_threads": int(threads) if threads and threads.isdigit() and int(threads) > 0 else os.cpu_count(),
         "adapters": [],
+        "gpu_adapter": None,
         "gpu_error": None,
     }
     try:
         info["adapters"] = gpu.adapters()
-        if not info["adapters"]:
-            gpu.adapter()  # raises with the reason
+        info["gpu_adapter"] = gpu.adapter()  # the one renders use; raises with the reason
     except Exception as e:  # noqa: BLE001 - reported, not fatal: info still prints the rest
         info["gpu_error"] = str(e)
     return info
@@ -62,6 +62,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"GPU adapters ({len(info['adapters'])}):")
         for a in info["adapters"]:
             print(f"  {a['name']} [{a['backend']}, {a['device_type']}] {a['driver']}")
+        used = info["gpu_adapter"]
+        if used:
+            print(f"GPU renders use: {used['name']} [{used['backend']}]")
     else:
         print(f"GPU adapters: none ({info['gpu_error'] or 'none found'})")
     return 0
