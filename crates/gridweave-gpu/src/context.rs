@@ -186,7 +186,9 @@ impl GpuContext {
 
     /// Largest storage buffer binding in bytes.
     pub(crate) fn max_binding(&self) -> u64 {
-        self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size)
+        self.limits
+            .max_storage_buffer_binding_size
+            .min(self.limits.max_buffer_size)
     }
 
     /// Largest number of texture-array layers.

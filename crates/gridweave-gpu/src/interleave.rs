@@ -96,6 +96,10 @@ struct Params {
     height: u32,
     layers: u32,
     weighted: u32,
+    words: u32,
+    xbits: u32,
+    ybits: u32,
+    pad: u32,
 }
 
 /// Grid images on the GPU: a 2-D texture array with one grid per layer.
@@ -323,9 +327,15 @@ pub struct GpuInterleaver<'c> {
 impl<'c> GpuInterleaver<'c> {
     /// An empty accumulation image of `size` = (W, H) with `filter`.
     pub fn new(ctx: &'c GpuContext, size: [usize; 2], filter: Filter) -> Result<Self> {
-        // the CPU interleaver's own checks (size, filter) first
-        drop(gridweave::Interleaver::new(size, filter)?);
+        // the CPU interleaver's checks (filter, size)
+        filter.validate()?;
         let [w, h] = size;
+        if w == 0 || h == 0 || w.saturating_mul(h) > gridweave::layout::MAX_PIXELS {
+            return Err(Error::TooLarge(format!(
+                "image size {w} × {h} must be between 1 × 1 and {} pixels",
+                gridweave::layout::MAX_PIXELS
+            )));
+        }
         let bytes = (w * h * 16) as u64;
         if bytes > ctx.max_binding() {
             return Err(Error::TooLarge(format!(
@@ -419,13 +429,17 @@ impl<'c> GpuInterleaver<'c> {
         })
     }
 
-    fn params(&self, layers: u32) -> wgpu::Buffer {
+    fn params(&self, layers: u32, bits: [u32; 3]) -> wgpu::Buffer {
         use wgpu::util::DeviceExt;
         let p = Params {
             width: self.size[0] as u32,
             height: self.size[1] as u32,
             layers,
             weighted: u32::from(self.filter != Filter::Box),
+            words: bits[0],
+            xbits: bits[1],
+            ybits: bits[2],
+            pad: 0,
         };
         self.ctx
             .device
@@ -523,6 +537,23 @@ impl<'c> GpuInterleaver<'c> {
                 false,
             ));
         }
+        // per column and per row: which layers have entries there (bit g of `words` u32)
+        let words = n.div_ceil(32);
+        let (xbits, ybits) = (tab.len(), tab.len() + w * words);
+        tab.resize(ybits + h * words, 0);
+        for k in 0..n {
+            let (xb, yb) = (tab[2 * k] as usize, tab[2 * k + 1] as usize);
+            for i in 0..w {
+                if tab[xb + i + 1] > tab[xb + i] {
+                    tab[xbits + i * words + k / 32] |= 1 << (k % 32);
+                }
+            }
+            for j in 0..h {
+                if tab[yb + j + 1] > tab[yb + j] {
+                    tab[ybits + j * words + k / 32] |= 1 << (k % 32);
+                }
+            }
+        }
         if (tab.len() * 4) as u64 > self.ctx.max_binding() {
             return Err(Error::TooLarge(
                 "the interleave tables of this batch exceed the GPU binding limit".into(),
@@ -536,7 +567,7 @@ impl<'c> GpuInterleaver<'c> {
                 contents: bytemuck::cast_slice(&tab),
                 usage: wgpu::BufferUsages::STORAGE,
             });
-        let params = self.params(n as u32);
+        let params = self.params(n as u32, [words as u32, xbits as u32, ybits as u32]);
         let bg = self.bind(&params, &layers.view, &tab);
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         {
@@ -599,7 +630,7 @@ impl<'c> GpuInterleaver<'c> {
 
     /// The filtered image, H × W × 4; pixels that received no sample are 0.
     pub fn finish(self) -> Result<Vec<f32>> {
-        let params = self.params(0);
+        let params = self.params(0, [0; 3]);
         // the finish entry point binds the same layout; any texture array will do
         let dummy = GridLayers::new(self.ctx, [1, 1], 1)?;
         let tab = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {

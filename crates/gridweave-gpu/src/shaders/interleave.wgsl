@@ -5,7 +5,10 @@
 // tab holds, for each layer g, two absolute indices tab[2g] (x table) and tab[2g + 1]
 // (y table). An axis table over an extent E is E + 1 prefix offsets followed by the
 // entries: pairs (low-res index, f32 bits of the 1-D filter factor), computed on the CPU in
-// f64 exactly as the CPU interleaver decides which samples reach which pixel.
+// f64 exactly as the CPU interleaver decides which samples reach which pixel. Then two
+// bitsets of `words` u32 per column (at xbits) and per row (at ybits): bit g is set when
+// layer g has entries there, so a pixel visits only the layers that reach it (on a 4 x 4
+// tile at 16 spp, 16 of 256), in ascending order.
 
 struct Params {
     width: u32,
@@ -13,6 +16,10 @@ struct Params {
     layers: u32,
     // 0: box (plain sums and counts), 1: weighted (sum of w * c and of w)
     weighted: u32,
+    words: u32,
+    xbits: u32,
+    ybits: u32,
+    pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -33,30 +40,37 @@ fn accumulate(@builtin(global_invocation_id) id: vec3<u32>) {
     let p = j * w + i;
     var s = sums[p];
     var wt = weights[p];
-    for (var g = 0u; g < params.layers; g = g + 1u) {
-        let xb = tab[2u * g];
-        let yb = tab[2u * g + 1u];
-        let xs = tab[xb + i];
-        let xe = tab[xb + i + 1u];
-        let ys = tab[yb + j];
-        let ye = tab[yb + j + 1u];
-        let xent = xb + w + 1u;
-        let yent = yb + h + 1u;
-        for (var ey = ys; ey < ye; ey = ey + 1u) {
-            let b = tab[yent + 2u * ey];
-            let fy = bitcast<f32>(tab[yent + 2u * ey + 1u]);
-            for (var ex = xs; ex < xe; ex = ex + 1u) {
-                let a = tab[xent + 2u * ex];
-                let c = textureLoad(layers, vec2<u32>(a, b), g, 0);
-                if (params.weighted == 0u) {
-                    s = s + c;
-                    wt = wt + 1.0;
-                } else {
-                    let fx = bitcast<f32>(tab[xent + 2u * ex + 1u]);
-                    let f = fx * fy;
-                    if (f > 0.0) {
-                        s = s + f * c;
-                        wt = wt + f;
+    let xw = params.xbits + i * params.words;
+    let yw = params.ybits + j * params.words;
+    for (var wi = 0u; wi < params.words; wi = wi + 1u) {
+        var bits = tab[xw + wi] & tab[yw + wi];
+        while (bits != 0u) {
+            let g = wi * 32u + countTrailingZeros(bits);
+            bits = bits & (bits - 1u);
+            let xb = tab[2u * g];
+            let yb = tab[2u * g + 1u];
+            let xs = tab[xb + i];
+            let xe = tab[xb + i + 1u];
+            let ys = tab[yb + j];
+            let ye = tab[yb + j + 1u];
+            let xent = xb + w + 1u;
+            let yent = yb + h + 1u;
+            for (var ey = ys; ey < ye; ey = ey + 1u) {
+                let b = tab[yent + 2u * ey];
+                let fy = bitcast<f32>(tab[yent + 2u * ey + 1u]);
+                for (var ex = xs; ex < xe; ex = ex + 1u) {
+                    let a = tab[xent + 2u * ex];
+                    let c = textureLoad(layers, vec2<u32>(a, b), g, 0);
+                    if (params.weighted == 0u) {
+                        s = s + c;
+                        wt = wt + 1.0;
+                    } else {
+                        let fx = bitcast<f32>(tab[xent + 2u * ex + 1u]);
+                        let f = fx * fy;
+                        if (f > 0.0) {
+                            s = s + f * c;
+                            wt = wt + f;
+                        }
                     }
                 }
             }
