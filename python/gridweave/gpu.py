@@ -18,6 +18,9 @@ True
 from __future__ import annotations
 
 import argparse
+import os
+import sys
+import tempfile
 from collections.abc import Sequence
 from typing import Any
 
@@ -64,7 +67,15 @@ def add_backend_argument(parser: argparse.ArgumentParser) -> None:
                         "`gridweave info` lists the adapters)")
 
 
+def _quiet_headless() -> None:
+    # Mesa's Vulkan window-system code prints "XDG_RUNTIME_DIR is invalid or not set" on
+    # headless machines; an (absent) runtime directory keeps it quiet. Set only when unset.
+    if sys.platform.startswith("linux") and "XDG_RUNTIME_DIR" not in os.environ:
+        os.environ["XDG_RUNTIME_DIR"] = os.path.join(tempfile.gettempdir(), f"gridweave-xdg-{os.getuid()}")
+
+
 def _call(f: Any, *args: Any, **kwargs: Any) -> Any:
+    _quiet_headless()
     try:
         return f(*args, **kwargs)
     except RuntimeError as e:
