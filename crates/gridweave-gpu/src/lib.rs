@@ -21,6 +21,8 @@ mod context;
 mod interleave;
 #[cfg(feature = "raster")]
 mod raster_scene;
+#[cfg(feature = "raster")]
+pub use raster_scene::render_scene;
 pub mod triangles;
 pub mod volume;
 

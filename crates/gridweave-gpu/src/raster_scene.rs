@@ -25,3 +25,27 @@ impl TriangleScene for Scene {
         !self.has_motion() && !self.has_lens()
     }
 }
+
+/// The GPU counterpart of `gridweave::raster::render` for the tiled methods: the same layout
+/// (`Layout::for_method` with the scene's sample dimensions), every grid rasterized into a
+/// texture-array layer and interleaved by the compute pass. The independent method has no
+/// regular grids and is refused (render it on the CPU).
+pub fn render_scene(
+    ctx: &crate::GpuContext,
+    scene: &Scene,
+    o: &gridweave::raster::RenderOptions,
+) -> gridweave::Result<Vec<f32>> {
+    scene.validate()?;
+    let dims = o
+        .dims
+        .unwrap_or_else(|| scene.sample_dims())
+        .max(scene.sample_dims());
+    let layout =
+        gridweave::Layout::for_method(o.method, o.kind, o.spp, dims, o.tile, o.size, o.seed)?;
+    if layout.is_per_pixel() {
+        return Err(gridweave::Error::InvalidArgument(
+            "the independent method has no regular grids to rasterize on the GPU; use backend='cpu'".into(),
+        ));
+    }
+    crate::TriangleRenderer::new(ctx, scene, o.size)?.render_layout(&layout, o.filter)
+}

@@ -111,3 +111,33 @@ fn builtin_scenes_agree_with_the_cpu_rasterizer() {
         );
     }
 }
+
+#[test]
+fn render_scene_matches_the_cpu_render() {
+    let Some(ctx) = common::ctx() else { return };
+    for (name, _) in BUILTINS {
+        let scene = builtin(name).unwrap();
+        let o = gridweave::raster::RenderOptions {
+            size: [64, 48],
+            spp: 4,
+            tile: 2.0,
+            ..Default::default()
+        };
+        let cpu = gridweave::raster::render(&scene, &o).unwrap();
+        let gpu = gridweave_gpu::render_scene(&ctx, &scene, &o).unwrap();
+        let mad = cpu
+            .iter()
+            .zip(&gpu)
+            .map(|(a, b)| (a - b).abs())
+            .sum::<f32>()
+            / cpu.len() as f32;
+        // the bound of the test above at ~1 % differing samples (measured there: ≤ 0.9 %)
+        assert!(mad < 4.0 * 0.01, "{name}: mean abs difference {mad}");
+    }
+    let o = gridweave::raster::RenderOptions {
+        method: gridweave::Method::Independent,
+        ..Default::default()
+    };
+    let e = gridweave_gpu::render_scene(&ctx, &builtin("siemens-star").unwrap(), &o).unwrap_err();
+    assert!(e.to_string().contains("independent"), "{e}");
+}
