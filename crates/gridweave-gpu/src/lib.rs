@@ -23,6 +23,10 @@ mod interleave;
 mod raster_scene;
 #[cfg(feature = "raster")]
 pub use raster_scene::render_scene;
+#[cfg(feature = "volume")]
+mod volume_scene;
+#[cfg(feature = "volume")]
+pub use volume_scene::render_volume;
 pub mod triangles;
 pub mod volume;
 
