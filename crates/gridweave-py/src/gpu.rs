@@ -16,7 +16,13 @@ use std::sync::{Arc, Mutex};
 
 /// The GPU context, opened once per value of `GRIDWEAVE_GPU_BACKENDS` and kept (opening an
 /// adapter and device takes a good fraction of a second on a software adapter).
-fn context() -> gridweave::Result<Arc<GpuContext>> {
+///
+/// Wiring `backend="gpu"` into the scene and volume bindings (once issues 3 and 4 are in):
+/// enable the `raster` and `volume` features of `gridweave-gpu` in this crate's Cargo.toml and
+/// call `gridweave_gpu::render_scene(&context()?, &scene, &options)` or
+/// `gridweave_gpu::render_volume(&context()?, &volume, &tf, &options)` with the same options as
+/// the CPU `raster::render` / `volume::render`, mapping errors with [`gpu_err`].
+pub(crate) fn context() -> gridweave::Result<Arc<GpuContext>> {
     static CTX: Mutex<Option<(String, Arc<GpuContext>)>> = Mutex::new(None);
     let key = std::env::var(gridweave_gpu::BACKENDS_ENV).unwrap_or_default();
     let mut held = CTX.lock().unwrap_or_else(|e| e.into_inner());
@@ -32,7 +38,7 @@ fn context() -> gridweave::Result<Arc<GpuContext>> {
 }
 
 /// Backend errors as RuntimeError, the rest as ValueError.
-fn gpu_err(e: Error) -> PyErr {
+pub(crate) fn gpu_err(e: Error) -> PyErr {
     match e {
         Error::Backend(m) => PyRuntimeError::new_err(m),
         other => to_py(other),
