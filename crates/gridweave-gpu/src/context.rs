@@ -235,6 +235,25 @@ impl GpuContext {
         Ok(out)
     }
 
+    /// Runs `f` with wgpu's validation and out-of-memory errors captured (wgpu's default is to
+    /// panic on them): a failure becomes [`Error::Backend`] naming `what`.
+    pub(crate) fn scoped<T>(&self, what: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let invalid = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let r = f();
+        let e_invalid = pollster::block_on(invalid.pop());
+        let e_oom = pollster::block_on(oom.pop());
+        match e_oom.or(e_invalid) {
+            Some(e) => Err(Error::Backend(format!("GPU {what} failed: {e}"))),
+            None => r,
+        }
+    }
+
+    /// Largest buffer in bytes.
+    pub(crate) fn max_buffer(&self) -> u64 {
+        self.limits.max_buffer_size
+    }
+
     /// Creates a shader module from WGSL source.
     pub(crate) fn shader(&self, label: &str, src: &str) -> wgpu::ShaderModule {
         self.device

@@ -665,7 +665,9 @@ pub fn interleave(
     filter: Filter,
     grids: &[(&Grid, &[f32])],
 ) -> Result<Vec<f32>> {
-    let mut il = GpuInterleaver::new(ctx, size, filter)?;
-    il.add_grids(grids)?;
-    il.finish()
+    ctx.scoped("interleave", || {
+        let mut il = GpuInterleaver::new(ctx, size, filter)?;
+        il.add_grids(grids)?;
+        il.finish()
+    })
 }

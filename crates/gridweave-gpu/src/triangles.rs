@@ -245,6 +245,16 @@ impl<'a> TriangleRenderer<'a> {
             uniforms[k * align..k * align + std::mem::size_of::<GridView>()]
                 .copy_from_slice(bytemuck::bytes_of(&view));
         }
+        let vbytes = (verts.len() * std::mem::size_of::<Vertex>()) as u64;
+        if vbytes > ctx.max_buffer() {
+            return Err(Error::TooLarge(format!(
+                "{} vertices ({vbytes} bytes) for {} grids exceed this adapter's buffer limit of {} bytes; \
+                 use fewer triangles",
+                verts.len(),
+                grids.len(),
+                ctx.max_buffer()
+            )));
+        }
         let ubuf = ctx
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -344,6 +354,12 @@ impl<'a> TriangleRenderer<'a> {
     /// Renders a whole tiled layout on the GPU: batches of grids into texture-array layers,
     /// interleaved by the compute pass without leaving the GPU. Returns the H × W × 4 image.
     pub fn render_layout(&self, layout: &Layout, filter: Filter) -> Result<Vec<f32>> {
+        self.ctx.scoped("triangle render", || {
+            self.render_layout_unscoped(layout, filter)
+        })
+    }
+
+    fn render_layout_unscoped(&self, layout: &Layout, filter: Filter) -> Result<Vec<f32>> {
         if layout.is_per_pixel() {
             return Err(Error::InvalidArgument(
                 "the independent method has no regular grids to rasterize; use the CPU backend"
@@ -358,7 +374,11 @@ impl<'a> TriangleRenderer<'a> {
             )));
         }
         let mut il = GpuInterleaver::new(self.ctx, layout.size(), filter)?;
-        let per = batch_len(self.ctx, layout.grids(), 256 << 20);
+        let mut per = batch_len(self.ctx, layout.grids(), 256 << 20);
+        if !self.scene.is_static() {
+            // every grid has its own triangles: bound the vertex data held per batch
+            per = per.min(gridweave::interleave::GRID_BATCH);
+        }
         for batch in layout.grids().chunks(per) {
             let gs: Vec<&Grid> = batch.iter().collect();
             let layers = self.render_layers(&gs)?;
@@ -382,8 +402,10 @@ impl GridRenderer for TriangleRenderer<'_> {
         if grid.is_empty() {
             return Ok(());
         }
-        let layers = self.render_layers(&[grid])?;
-        let img = layers.read_layer(self.ctx, 0, grid.size)?;
+        let img = self.ctx.scoped("triangle render", || {
+            let layers = self.render_layers(&[grid])?;
+            layers.read_layer(self.ctx, 0, grid.size)
+        })?;
         out.copy_from_slice(&img);
         Ok(())
     }

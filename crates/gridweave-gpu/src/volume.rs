@@ -147,37 +147,39 @@ impl<'c> GpuVolume<'c> {
                 "voxel spacings must be positive and values finite".into(),
             ));
         }
-        let size = wgpu::Extent3d {
-            width: dims[0] as u32,
-            height: dims[1] as u32,
-            depth_or_array_layers: dims[2] as u32,
-        };
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("volume"),
-            size,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D3,
-            format: wgpu::TextureFormat::R32Float,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-        ctx.queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            bytemuck::cast_slice(data),
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(dims[0] as u32 * 4),
-                rows_per_image: Some(dims[1] as u32),
-            },
-            size,
-        );
-        let view = texture.create_view(&Default::default());
+        let view = ctx.scoped("volume upload", || {
+            let size = wgpu::Extent3d {
+                width: dims[0] as u32,
+                height: dims[1] as u32,
+                depth_or_array_layers: dims[2] as u32,
+            };
+            let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("volume"),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format: wgpu::TextureFormat::R32Float,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            ctx.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                bytemuck::cast_slice(data),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(dims[0] as u32 * 4),
+                    rows_per_image: Some(dims[1] as u32),
+                },
+                size,
+            );
+            Ok(texture.create_view(&Default::default()))
+        })?;
         Ok(GpuVolume {
             ctx,
             dims,
@@ -616,6 +618,12 @@ impl<'c> VolumeRenderer<'c> {
     /// Renders a whole volume layout on the GPU (layers, then the compute interleave pass;
     /// box filter). Returns H × W × 4 premultiplied RGBA.
     pub fn render_layout(&self, layout: &Layout) -> Result<Vec<f32>> {
+        self.vol
+            .ctx
+            .scoped("volume render", || self.render_layout_unscoped(layout))
+    }
+
+    fn render_layout_unscoped(&self, layout: &Layout) -> Result<Vec<f32>> {
         if layout.size() != self.camera.size {
             return Err(Error::InvalidArgument(format!(
                 "layout size {:?} differs from the camera's {:?}",
@@ -649,8 +657,11 @@ impl GridRenderer for VolumeRenderer<'_> {
         if grid.is_empty() {
             return Ok(());
         }
-        let layers = self.render_layers(&[grid])?;
-        out.copy_from_slice(&layers.read_layer(self.vol.ctx, 0, grid.size)?);
+        let img = self.vol.ctx.scoped("volume render", || {
+            let layers = self.render_layers(&[grid])?;
+            layers.read_layer(self.vol.ctx, 0, grid.size)
+        })?;
+        out.copy_from_slice(&img);
         Ok(())
     }
 }
