@@ -12,6 +12,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${GRIDWEAVE_VOLUMES:-../shared/data/volumes}
+[ -d "$data" ] || [ ! -d shared/data/volumes ] || data=shared/data/volumes
 
 echo "== build"
 cargo build --release -p gridweave-gpu --example gpu_check
