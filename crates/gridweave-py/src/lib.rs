@@ -4,6 +4,7 @@ use numpy::{Element, IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonly
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
+mod gpu;
 mod layout;
 mod patterns;
 mod raster;
@@ -65,5 +66,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     patterns::register(m)?;
     layout::register(m)?;
     raster::register(m)?;
+    gpu::register(m)?;
     Ok(())
 }

@@ -13,6 +13,9 @@ pub enum Error {
     /// A file is malformed, truncated or mislabelled; the message says where.
     #[error("{0}")]
     Format(String),
+    /// A rendering backend (the GPU through wgpu) is unavailable or failed.
+    #[error("{0}")]
+    Backend(String),
 }
 
 /// Result type of gridweave.

@@ -33,26 +33,25 @@ impl Filter {
             Filter::Tent { radius } | Filter::Gaussian { radius, .. } => radius,
         }
     }
-    /// Separable weight of an offset from the pixel centre.
+    /// Separable weight of an offset from the pixel centre: `factor(dx) · factor(dy)`.
     #[inline]
     fn weight(&self, dx: f32, dy: f32) -> f32 {
+        self.factor(dx) * self.factor(dy)
+    }
+    /// One-dimensional factor of the separable weight at offset `t` pixels (1 for the box).
+    /// The GPU interleaver takes its weights from here, so they are the CPU's.
+    #[inline]
+    pub fn factor(&self, t: f32) -> f32 {
         match *self {
             Filter::Box => 1.0,
-            Filter::Tent { radius } => {
-                let r = radius as f32;
-                (1.0 - dx.abs() / r).max(0.0) * (1.0 - dy.abs() / r).max(0.0)
-            }
+            Filter::Tent { radius } => (1.0 - t.abs() / radius as f32).max(0.0),
             Filter::Gaussian { sigma, radius } => {
                 let s = sigma as f32;
-                let r = radius as f32;
-                let g = |t: f32| {
-                    if t.abs() >= r {
-                        0.0
-                    } else {
-                        (-0.5 * t * t / (s * s)).exp()
-                    }
-                };
-                g(dx) * g(dy)
+                if t.abs() >= radius as f32 {
+                    0.0
+                } else {
+                    (-0.5 * t * t / (s * s)).exp()
+                }
             }
         }
     }

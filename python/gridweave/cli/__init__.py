@@ -13,7 +13,7 @@ from gridweave.errors import UsageError
 
 # Subcommand modules, in the order --help lists them.
 COMMANDS: tuple[str, ...] = ("pattern", "layout", "analyze", "render", "figure", "bench", "demo", "export", "convert",
-                             "report")
+                             "report", "info")
 
 
 class _Parser(argparse.ArgumentParser):
