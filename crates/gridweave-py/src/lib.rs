@@ -4,8 +4,10 @@ use numpy::{Element, IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonly
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
+mod gpu;
 mod layout;
 mod patterns;
+mod raster;
 mod volume;
 
 /// Converts a core error to a Python `ValueError` carrying its message.
@@ -64,6 +66,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(version, m)?)?;
     patterns::register(m)?;
     layout::register(m)?;
+    raster::register(m)?;
+    gpu::register(m)?;
     volume::register(m)?;
     Ok(())
 }

@@ -10,6 +10,12 @@ pub enum Error {
     /// A buffer would be larger than the documented limit.
     #[error("{0}")]
     TooLarge(String),
+    /// A file is malformed, truncated or mislabelled; the message says where.
+    #[error("{0}")]
+    Format(String),
+    /// A rendering backend (the GPU through wgpu) is unavailable or failed.
+    #[error("{0}")]
+    Backend(String),
 }
 
 /// Result type of gridweave.
