@@ -147,3 +147,32 @@ def test_figures_5_and_6(tmp_path):
     assert list(r6["volumes"]) == ["phantom"]
     assert {"slices", "interleaved"} <= set(r6["volumes"]["phantom"])
     assert (tmp_path / "fig6.png").exists()
+
+
+def _gpu_available():
+    from gridweave import gpu
+
+    return gpu.available()
+
+
+@pytest.mark.skipif(not _gpu_available(), reason="no GPU adapter (lavapipe or a real GPU)")
+@pytest.mark.parametrize("method", ["slices", "interleaved", "raymarch"])
+def test_gpu_backend_matches_the_cpu(method, tmp_path):
+    # The GPU sets its rays up in f32 (the CPU in f64, then f32), so a trilinear value can fall
+    # into the neighbouring lookup-table entry (1/4095 apart): single samples then differ by one
+    # LUT step, a few pixels by up to ~2e-3, the image's RMSE stays near 1e-5 (measured ≤ 2.1e-5
+    # on mlobb and the phantom); the bounds leave a factor of 3-5.
+    kw = dict(planes=40, size=(48, 48), method=method, view=(0.3, -1, 0.4))
+    for vol in ("mlobb", "phantom:48"):
+        cpu = gv.render_volume(vol, **kw)
+        gpu = gv.render_volume(vol, backend="gpu", **kw)
+        err = gpu - cpu
+        assert float(np.sqrt(np.mean(err**2))) < 1e-4
+        assert float(np.abs(err).max()) < 5e-3
+    out = tmp_path / "g.npy"
+    r = run("volume", "mlobb", "--size", "16x16", "--planes", "10", "--method", method, "--backend", "gpu",
+            "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert np.load(out).shape == (16, 16, 4)
+    with pytest.raises(UsageError):
+        gv.render_volume("mlobb", size=(8, 8), backend="gpu", projection="perspective")

@@ -646,7 +646,7 @@ def render_volume(volume: Volume | str | os.PathLike[str], tf: str | os.PathLike
                   size: tuple[int, int] | str = (512, 512), view: tuple[float, float, float] = (0.0, -1.0, 0.0),
                   *, up: tuple[float, float, float] | None = None, projection: str = "orthographic",
                   offsets: str = "blue-noise", seed: int = 0, bits8: bool = False,
-                  early_termination: float = 0.999) -> np.ndarray:
+                  early_termination: float = 0.999, backend: str = "cpu") -> np.ndarray:
     """Render a volume by emission–absorption: (H, W, 4) premultiplied linear RGBA over black.
 
     Parameters
@@ -662,6 +662,8 @@ def render_volume(volume: Volume | str | os.PathLike[str], tf: str | os.PathLike
     up, projection : image up vector (default +z); ``orthographic`` or ``perspective[:FOV]``
     offsets : 1-D basis pattern of the depth offsets: ``blue-noise``, ``jittered``, ``regular``, ``zero``
     bits8 : composite in an 8-bit framebuffer (rounded after every plane)
+    backend : ``cpu`` (default) or ``gpu`` (``gridweave.gpu``: orthographic only; raises
+        :class:`gridweave.gpu.GpuError` without an adapter)
 
     Examples
     --------
@@ -687,6 +689,20 @@ def render_volume(volume: Volume | str | os.PathLike[str], tf: str | os.PathLike
         raise UsageError(f"view must be a non-zero 3-vector, got {view!r}")
     pts = transfer_function(vol.tf if tf is None else tf)
     data = np.ascontiguousarray(vol.data, dtype=np.float32)
+    from gridweave import gpu
+
+    if gpu.check_backend(backend) == "gpu":
+        if projection.strip().lower() not in ("orthographic", "ortho"):
+            raise UsageError("the GPU volume renderer has only the orthographic camera")
+        try:
+            lut = _native.volume_lut(vol.dims, vol.spacing, pts, v, int(planes))
+            offs = (_native.depth_offsets(offsets, int(tile), int(seed)) if method != "slices" and int(tile) > 1
+                    else np.zeros(1))
+        except ValueError as e:
+            raise UsageError(str(e)) from None
+        return gpu.render_volume(data, lut, spacing=vol.spacing, view=v, up=up, size=(w, h),
+                                 method="raymarch" if method == "raymarch" else "slices", planes=int(planes),
+                                 offsets=offs, bits8=bool(bits8), early_termination=float(early_termination))
     try:
         return _native.render_volume(data, vol.spacing, pts, ranges=vol.block_ranges(), method=method,
                                      planes=int(planes), tile=int(tile),

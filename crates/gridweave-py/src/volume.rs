@@ -141,6 +141,32 @@ fn synthetic_volume<'py>(
     v.into_data().into_pyarray(py).reshape([nz, ny, nx])
 }
 
+/// The premultiplied lookup table (LUT_SIZE, 4) the CPU slicer uses for `planes` planes of a
+/// volume of `dims` (nx, ny, nz) and `spacing` seen along `view` (orthographic): opacities
+/// corrected for the plane spacing. For other renderers of the same picture (the GPU backend).
+#[pyfunction]
+#[pyo3(signature = (dims, spacing, tf, view, planes))]
+fn volume_lut<'py>(
+    py: Python<'py>,
+    dims: (i64, i64, i64),
+    spacing: (f64, f64, f64),
+    tf: PyReadonlyArray2<'py, f32>,
+    view: (f64, f64, f64),
+    planes: i64,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let tf = transfer_function(&tf)?;
+    let d = [
+        count("nx", dims.0, 2)?,
+        count("ny", dims.1, 2)?,
+        count("nz", dims.2, 2)?,
+    ];
+    let planes = count("planes", planes, 1)?;
+    let sp = [spacing.0, spacing.1, spacing.2];
+    let ratio = volume::plane_spacing(d, sp, [view.0, view.1, view.2], planes).map_err(to_py)?
+        / sp.iter().copied().fold(f64::INFINITY, f64::min);
+    array2(py, tf.lut(ratio).into_iter().flatten().collect(), 4)
+}
+
 /// Control points (n, 5) of a preset transfer function.
 #[pyfunction]
 fn tf_preset<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray2<f32>>> {
@@ -182,6 +208,7 @@ fn depth_offsets<'py>(
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render_volume, m)?)?;
     m.add_function(wrap_pyfunction!(block_ranges, m)?)?;
+    m.add_function(wrap_pyfunction!(volume_lut, m)?)?;
     m.add_function(wrap_pyfunction!(synthetic_volume, m)?)?;
     m.add_function(wrap_pyfunction!(tf_preset, m)?)?;
     m.add_function(wrap_pyfunction!(tf_presets, m)?)?;

@@ -55,6 +55,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--metrics", default=None, help="write metrics against a reference to this JSON file")
     p.add_argument("--reference-planes", type=int, default=2048, help="planes of the reference (default 2048)")
     p.add_argument("--quiet", action="store_true")
+    from gridweave.gpu import add_backend_argument
+
+    add_backend_argument(p)
     p.set_defaults(func=run)
 
 
@@ -89,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     vol = gv.load_volume(args.volume, dims=dims, dtype=args.dtype, byte_order=args.byte_order,
                         spacing=spacing, window=window, nan=args.nan)
     common: dict[str, Any] = dict(tf=args.tf, size=size, view=view, up=up, projection=args.projection,
-                                  offsets=args.offsets, seed=args.seed)
+                                  offsets=args.offsets, seed=args.seed, backend=args.backend)
     status(f"rendering {vol.dims[0]}x{vol.dims[1]}x{vol.dims[2]} with {args.planes} planes ({args.method})",
            args.quiet)
     img = gv.render_volume(vol, planes=args.planes, method=args.method, tile=args.tile, bits8=args.bits8, **common)

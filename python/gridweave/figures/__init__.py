@@ -10,7 +10,8 @@ from typing import Any
 from gridweave.errors import UsageError
 
 # figure name -> module (gridweave.figures.<module>)
-FIGURES: dict[str, str] = {"1": "fig1", "2": "fig2", "3": "fig3", "4": "fig4", "5": "fig5", "6": "fig6", "dof": "figdof"}
+FIGURES: dict[str, str] = {"1": "fig1", "2": "fig2", "3": "fig3", "4": "fig4", "5": "fig5", "6": "fig6",
+                           "dof": "figdof"}
 
 
 def make(name: str, out_dir: str | Path, quick: bool = False, quiet: bool = True,

@@ -26,8 +26,8 @@ mod tf;
 
 pub use camera::{Camera, Projection, Ray};
 pub use render::{
-    depth_offsets, interleave_classes, render, render_with, volume_layout, Compositing,
-    DepthOffsets, RayMarcher, RenderMethod, RenderOptions, Slicer,
+    depth_offsets, interleave_classes, plane_spacing, render, render_with, volume_layout,
+    Compositing, DepthOffsets, RayMarcher, RenderMethod, RenderOptions, Slicer,
 };
 pub use synth::{marschner_lobb, phantom};
 pub use tf::{TransferFunction, LUT_SIZE};

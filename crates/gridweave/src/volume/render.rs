@@ -664,6 +664,26 @@ pub fn interleave_classes(layout: &Layout, renderer: &dyn GridRenderer) -> Resul
     Ok(out)
 }
 
+/// Depth between the planes when `planes` planes cover a volume of `dims` voxels and `spacing`
+/// seen orthographically along `view` (the renderers' Δ; a perspective camera has the same).
+pub fn plane_spacing(
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    view: [f64; 3],
+    planes: usize,
+) -> Result<f64> {
+    if !(1..=MAX_PLANES).contains(&planes) {
+        return Err(invalid(format!(
+            "the number of planes must be between 1 and {MAX_PLANES}, got {planes}"
+        )));
+    }
+    let half: [f64; 3] = [0, 1, 2].map(|a| 0.5 * dims[a].saturating_sub(1) as f64 * spacing[a]);
+    let radius = half.iter().map(|h| h * h).sum::<f64>().sqrt();
+    let cam = Camera::new(view, None, Projection::Orthographic, [1, 1], radius)?;
+    let (near, far) = cam.depth_range(half);
+    Ok((far - near) / planes as f64)
+}
+
 fn check_ranges(vol: &VolumeView<'_>, ranges: &BlockRanges) -> Result<()> {
     if ranges.fits(vol.dims()) {
         Ok(())

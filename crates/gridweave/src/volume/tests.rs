@@ -247,6 +247,8 @@ fn zero_offsets_reproduce_plain_slicing_exactly() {
     let plain = render(vol.view(), &tf, &o).unwrap();
     let cam = Camera::new(o.view, None, o.projection, o.size, vol.view().radius()).unwrap();
     let slicer = Slicer::new(vol.view(), &tf, cam, 30, Compositing::Float).unwrap();
+    let delta = plane_spacing(vol.dims(), vol.spacing(), o.view, 30).unwrap();
+    assert_eq!(delta, slicer.plane_spacing());
     for m in [2, 3] {
         let layout =
             volume_layout(m, &depth_offsets(DepthOffsets::Zero, m, 0).unwrap(), o.size).unwrap();
