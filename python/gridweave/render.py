@@ -139,8 +139,13 @@ def render(
     size: tuple[int, int] | str = (512, 512),
     seed: int = 0,
     filter: str = "box",  # noqa: A002 - the issue's name
+    backend: str = "cpu",
 ) -> np.ndarray:
     """Render a scene: ``(H, W, 4)`` float32 linear RGBA.
+
+    ``backend="gpu"`` renders the grids through wgpu (texture-array layers and a compute
+    interleave pass, :mod:`gridweave.gpu`); it raises :class:`gridweave.gpu.GpuError` when no
+    adapter exists, and does not take the ``independent`` method (no regular grids).
 
     ``accumulation`` renders ``spp`` regular grids (one pattern in every pixel),
     ``interleaved`` renders ``spp * tile**2`` grids of a basis pattern on a ``tile x tile``
@@ -166,6 +171,12 @@ def render(
     if not (np.isfinite(t) and t > 0):
         raise UsageError(f"the tile must be a positive number of pixels, got {tile!r}")
     w, h = _check_size(size)
+    from gridweave import gpu
+
+    backend = gpu.check_backend(backend)
+    if backend == "gpu":
+        return gpu._call(_native.render_scene, s.native, method, pattern, int(spp), t, (w, h), int(seed), filter,
+                         None, "gpu")
     try:
         return _native.render_scene(s.native, method, pattern, int(spp), t, (w, h), int(seed), filter)
     except FormatError:

@@ -104,7 +104,7 @@ fn image<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (scene, method, kind, spp, tile, size, seed, filter, dims=None))]
+#[pyo3(signature = (scene, method, kind, spp, tile, size, seed, filter, dims=None, backend="cpu"))]
 #[allow(clippy::too_many_arguments)]
 fn render_scene<'py>(
     py: Python<'py>,
@@ -117,6 +117,7 @@ fn render_scene<'py>(
     seed: u64,
     filter: &str,
     dims: Option<i64>,
+    backend: &str,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let o = RenderOptions {
         method: method.parse::<Method>().map_err(to_py)?,
@@ -129,9 +130,21 @@ fn render_scene<'py>(
         dims: dims.map(|d| count("dims", d, 2)).transpose()?,
     };
     let s = scene.inner.clone();
-    let img = py
-        .detach(|| raster::render(&s, &o))
-        .map_err(|e| err(py, e))?;
+    let img = match backend {
+        "cpu" => py
+            .detach(|| raster::render(&s, &o))
+            .map_err(|e| err(py, e))?,
+        "gpu" => {
+            let ctx = crate::gpu::context().map_err(crate::gpu::gpu_err)?;
+            py.detach(|| gridweave_gpu::render_scene(&ctx, &s, &o))
+                .map_err(crate::gpu::gpu_err)?
+        }
+        other => {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "unknown backend '{other}'; use cpu or gpu"
+            )))
+        }
+    };
     image(py, img, o.size)
 }
 

@@ -43,6 +43,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-flip", action="store_true", help="skip the FLIP metric")
     p.add_argument("--list", action="store_true", help="list the built-in scenes and exit")
     p.add_argument("--quiet", action="store_true")
+    from gridweave.gpu import add_backend_argument
+
+    add_backend_argument(p)
     p.set_defaults(func=run)
 
 
@@ -67,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     status(f"rendering {scene.name} ({args.method}, {args.spp} spp, {args.size})", args.quiet)
     t0 = time.perf_counter()
     img = render(scene, args.method, spp=args.spp, tile=args.tile, pattern=args.pattern,
-                 size=args.size, seed=args.seed, filter=args.filter)
+                 size=args.size, seed=args.seed, filter=args.filter, backend=args.backend)
     seconds = time.perf_counter() - t0
     info: dict[str, Any] | None = None
     if args.metrics:
@@ -76,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         ref = reference(scene, (w, h), spp=args.reference_spp)
         info = {
             "scene": scene.name, "method": args.method, "spp": args.spp, "tile": args.tile,
-            "pattern": args.pattern, "size": [w, h], "seed": args.seed, "filter": args.filter,
+            "pattern": args.pattern, "size": [w, h], "seed": args.seed, "filter": args.filter, "backend": args.backend,
             "render_seconds": seconds,
             "reference": "exact analytic coverage" if scene.exact_reference
             else f"high-sample render ({args.reference_spp or 1024} spp, interleaved 2x2, Sobol')",
