@@ -6,6 +6,8 @@ PY := $(VENV)/bin/python
 export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 DEMO_OUT ?= out/report
+# Mesa's Vulkan loader complains on headless machines without a runtime directory.
+export XDG_RUNTIME_DIR ?= /tmp/gridweave-xdg-$(shell id -u)
 
 .PHONY: setup system-deps build demo test lint fmt bench clean docs
 
