@@ -240,6 +240,49 @@ impl<'a> Geometry<'a> {
         })
     }
 
+    /// Renders every pixel class of a volume layout (each grid with its own depth offset)
+    /// straight into its pixels of the full image, image rows in parallel: the same samples as
+    /// rendering each grid into its own low-resolution image and interleaving, without the
+    /// class images.
+    fn render_classes(
+        &self,
+        layout: &Layout,
+        f: impl Fn(&IndexRay, f64) -> [f32; 4] + Sync,
+    ) -> Result<Vec<f32>> {
+        let m = class_tile(layout)?;
+        let [w, h] = layout.size();
+        let mut by_row: Vec<Vec<(&Grid, usize, f64)>> = vec![Vec::new(); m];
+        for g in layout.grids() {
+            let offset = g.extra.first().copied().unwrap_or(0.0);
+            if !(0.0..1.0).contains(&offset) {
+                return Err(invalid(format!(
+                    "depth offset {offset} of grid {} is outside [0, 1)",
+                    g.index
+                )));
+            }
+            by_row[g.offset[1] as usize].push((g, g.offset[0] as usize, offset));
+        }
+        let mut out = vec![0.0f32; w * h * 4];
+        out.par_chunks_mut(w * 4).enumerate().for_each(|(y, row)| {
+            let b = y / m;
+            for &(g, i0, offset) in &by_row[y % m] {
+                if b >= g.size[1] {
+                    continue;
+                }
+                for a in 0..g.size[0] {
+                    let p = g.position(a, b);
+                    let c = match self.index_ray(p[0], p[1]) {
+                        Some(r) => f(&r, offset),
+                        None => [0.0; 4],
+                    };
+                    let x = i0 + a * m;
+                    row[x * 4..x * 4 + 4].copy_from_slice(&c);
+                }
+            }
+        });
+        Ok(out)
+    }
+
     /// Renders each sample of the grid with `f(ray, depth offset) -> rgba`, rows in parallel.
     fn for_grid(
         &self,
@@ -408,6 +451,16 @@ impl<'a> Slicer<'a> {
     }
 }
 
+impl Slicer<'_> {
+    /// Renders a layout of [`volume_layout`] into the H × W × 4 image: every pixel class with
+    /// its own plane offset, written straight into its pixels (equal to [`interleave_classes`]
+    /// and to the general interleaver, without the class images).
+    pub fn render_layout(&self, layout: &Layout) -> Result<Vec<f32>> {
+        self.geo
+            .render_classes(layout, |r, off| self.composite(r, off))
+    }
+}
+
 impl GridRenderer for Slicer<'_> {
     fn render_grid(&self, grid: &Grid, out: &mut [f32]) -> Result<()> {
         self.geo
@@ -527,6 +580,14 @@ impl<'a> RayMarcher<'a> {
     }
 }
 
+impl RayMarcher<'_> {
+    /// Renders a layout of [`volume_layout`] into the H × W × 4 image (see
+    /// [`Slicer::render_layout`]).
+    pub fn render_layout(&self, layout: &Layout) -> Result<Vec<f32>> {
+        self.geo.render_classes(layout, |r, off| self.march(r, off))
+    }
+}
+
 impl GridRenderer for RayMarcher<'_> {
     fn render_grid(&self, grid: &Grid, out: &mut [f32]) -> Result<()> {
         self.geo.for_grid(grid, out, |r, off| self.march(r, off))
@@ -603,14 +664,9 @@ impl Default for RenderOptions {
     }
 }
 
-/// Renders the pixel classes of a volume layout (one sample at each pixel centre, as made by
-/// [`volume_layout`]) and interleaves them: each class image is scattered into the pixels of its
-/// class, which is the box-filtered interleave of [`render_grids`](crate::interleave::render_grids)
-/// when every pixel holds exactly one sample, without the general filter's sums and weights. One
-/// pass over the image, whatever the number of planes; a 1 × 1 tile renders straight into the
-/// image.
-pub fn interleave_classes(layout: &Layout, renderer: &dyn GridRenderer) -> Result<Vec<f32>> {
-    let [w, h] = layout.size();
+/// The side m of a layout's tile if it has one sample at each pixel centre of an integer
+/// square tile (the layouts of [`volume_layout`]); an error otherwise.
+fn class_tile(layout: &Layout) -> Result<usize> {
     let grids = layout.grids();
     // an integer square tile whose grids sit near the pixel centres, one in each pixel of the
     // tile ((i + ½)/m · m need not be exactly i + ½ in floating point)
@@ -631,9 +687,22 @@ pub fn interleave_classes(layout: &Layout, renderer: &dyn GridRenderer) -> Resul
         });
     if !one_per_pixel {
         return Err(invalid(
-            "interleave_classes needs a layout with one sample at each pixel centre",
+            "this needs a layout with one sample at each pixel centre of an m × m tile",
         ));
     }
+    Ok(m as usize)
+}
+
+/// Renders the pixel classes of a volume layout (one sample at each pixel centre, as made by
+/// [`volume_layout`]) and interleaves them: each class image is scattered into the pixels of its
+/// class, which is the box-filtered interleave of [`render_grids`](crate::interleave::render_grids)
+/// when every pixel holds exactly one sample, without the general filter's sums and weights. One
+/// pass over the image, whatever the number of planes; a 1 × 1 tile renders straight into the
+/// image.
+pub fn interleave_classes(layout: &Layout, renderer: &dyn GridRenderer) -> Result<Vec<f32>> {
+    let [w, h] = layout.size();
+    let grids = layout.grids();
+    let m = class_tile(layout)? as f64;
     let mut out = vec![0.0f32; w * h * 4];
     if let [g] = grids {
         renderer.render_grid(g, &mut out)?;
@@ -719,7 +788,7 @@ pub fn render_with(
     match o.method {
         RenderMethod::Slices | RenderMethod::Interleaved => {
             let s = Slicer::with_ranges(vol, ranges, tf, camera, o.planes, o.compositing)?;
-            interleave_classes(&layout, &s)
+            s.render_layout(&layout)
         }
         RenderMethod::RayMarch => {
             let r = RayMarcher::with_ranges(
@@ -731,7 +800,7 @@ pub fn render_with(
                 o.early_termination,
                 o.compositing,
             )?;
-            interleave_classes(&layout, &r)
+            r.render_layout(&layout)
         }
     }
 }

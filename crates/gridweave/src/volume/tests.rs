@@ -266,10 +266,14 @@ fn zero_offsets_reproduce_plain_slicing_exactly() {
     let off = depth_offsets(DepthOffsets::BlueNoise, 11, 4).unwrap();
     let layout = volume_layout(11, &off, [37, 29]).unwrap();
     let cam = Camera::new(o.view, None, o.projection, [37, 29], vol.view().radius()).unwrap();
-    let slicer = Slicer::new(vol.view(), &tf, cam, 30, Compositing::Float).unwrap();
+    let slicer = Slicer::new(vol.view(), &tf, cam.clone(), 30, Compositing::Float).unwrap();
+    let general = render_grids(&layout, &slicer, Filter::Box).unwrap();
+    assert_eq!(interleave_classes(&layout, &slicer).unwrap(), general);
+    assert_eq!(slicer.render_layout(&layout).unwrap(), general);
+    let rm = RayMarcher::new(vol.view(), &tf, cam.clone(), 30, 0.999, Compositing::Float).unwrap();
     assert_eq!(
-        interleave_classes(&layout, &slicer).unwrap(),
-        render_grids(&layout, &slicer, Filter::Box).unwrap()
+        rm.render_layout(&layout).unwrap(),
+        render_grids(&layout, &rm, Filter::Box).unwrap()
     );
     let general = crate::Layout::for_method(
         crate::Method::Interleaved,
@@ -282,6 +286,7 @@ fn zero_offsets_reproduce_plain_slicing_exactly() {
     )
     .unwrap();
     assert!(interleave_classes(&general, &slicer).is_err());
+    assert!(slicer.render_layout(&general).is_err());
     // and non-zero offsets change the image
     let il = render(
         vol.view(),
