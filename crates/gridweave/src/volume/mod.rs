@@ -7,9 +7,12 @@
 //! ([`RayMarcher`]). Both are [`GridRenderer`](crate::GridRenderer)s: interleaved slicing is a
 //! [`Layout`](crate::Layout) whose m × m grids are the pixel classes of the tile, each with its own
 //! depth offset (the grid's `depth` extra dimension) from a 1-D basis pattern
-//! ([`depth_offsets`]); every class is one low-resolution slice stack with shifted planes, and
-//! the [`Interleaver`](crate::Interleaver) puts them back together in one pass whose cost does
-//! not depend on P.
+//! ([`depth_offsets`]); every class is one low-resolution slice stack with shifted planes.
+//! [`render`] writes each class's samples straight into its pixels ([`Slicer::render_layout`]),
+//! which equals rendering the class images and interleaving them ([`interleave_classes`], or the
+//! general [`Interleaver`](crate::Interleaver)); either way the interleaving does not depend on P.
+//! Empty space is skipped exactly: blocks whose value range the transfer function maps to
+//! opacity 0 ([`BlockRanges`]) are crossed without sampling.
 //!
 //! World coordinates are physical (voxel index times spacing), centred on the volume: voxel
 //! centre (i, j, k) lies at ((i − (nx − 1)/2)·sx, …). The volume occupies the box spanned by the
