@@ -132,7 +132,7 @@ impl Occupancy {
         self.visible_cell(vol.cell(u).0)
     }
     /// Whether a sample in trilinear cell `c` can have non-zero opacity.
-    #[inline(always)]
+    #[cfg(test)]
     pub(crate) fn visible_cell(&self, c: [usize; 3]) -> bool {
         let b = [c[0] >> SHIFT, c[1] >> SHIFT, c[2] >> SHIFT];
         self.visible[(b[2] * self.blocks[1] + b[1]) * self.blocks[0] + b[0]]
@@ -173,6 +173,11 @@ impl Occupancy {
             }
         }
         (lo[0] != usize::MAX).then(|| (lo.map(|v| v as f64), hi.map(|v| v as f64)))
+    }
+    /// The block grid (x, y, z counts) and the visibility of each block, x fastest: what the
+    /// renderers' inner loops index directly.
+    pub(crate) fn parts(&self) -> ([usize; 3], &[bool]) {
+        (self.blocks, &self.visible)
     }
     /// Fraction of blocks that can be visible.
     #[cfg(test)]

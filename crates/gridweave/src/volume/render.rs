@@ -2,7 +2,7 @@
 //! the interleaved depth-offset layout, and the one-call [`render`].
 use super::camera::{Camera, Projection, Ray};
 use super::occupancy::{BlockRanges, Occupancy};
-use super::tf::{lut_index, TransferFunction};
+use super::tf::{lut_index, TransferFunction, LUT_SIZE};
 use super::VolumeView;
 use crate::error::{invalid, Error, Result};
 use crate::layout::{Grid, GridRenderer, Layout, Tile};
@@ -323,6 +323,111 @@ impl<'a> Geometry<'a> {
     }
 }
 
+/// The loop invariants of the per-sample work, copied out of their structs once per render so
+/// the inner loops read plain locals: volume strides and clamps, the block grid of the
+/// occupancy and the LUT as a fixed-size array (its index needs no bounds check). The
+/// arithmetic is exactly that of [`VolumeView::cell`], [`VolumeView::interpolate`] and
+/// [`Occupancy::visible_cell`], so the images are bit for bit the same.
+#[derive(Clone, Copy)]
+struct Fetch<'a> {
+    data: &'a [f32],
+    nx: usize,
+    nxy: usize,
+    /// n − 1 per axis (the clamp of a coordinate).
+    hi: [f32; 3],
+    /// n − 2 per axis (the largest cell).
+    last: [usize; 3],
+    visible: &'a [bool],
+    bx: usize,
+    by: usize,
+    lut: &'a [[f32; 4]; LUT_SIZE],
+}
+
+impl<'a> Fetch<'a> {
+    fn new(vol: &VolumeView<'a>, occ: &'a Occupancy, lut: &'a [[f32; 4]]) -> Self {
+        let [nx, ny, nz] = vol.dims();
+        let (blocks, visible) = occ.parts();
+        // the invariants the unchecked reads below rely on (made once per render): the
+        // occupancy is of this volume's block grid, and the view holds nx·ny·nz values
+        assert!(
+            blocks == BlockRanges::block_dims(vol.dims())
+                && visible.len() == blocks[0] * blocks[1] * blocks[2]
+                && vol.data.len() == nx * ny * nz,
+            "occupancy of another volume"
+        );
+        let lut: &[[f32; 4]; LUT_SIZE] = lut.try_into().expect("a LUT has LUT_SIZE entries");
+        Fetch {
+            data: vol.data,
+            nx,
+            nxy: nx * ny,
+            hi: vol.dims().map(|n| (n - 1) as f32),
+            last: vol.dims().map(|n| n - 2),
+            visible,
+            bx: blocks[0],
+            by: blocks[1],
+            lut,
+        }
+    }
+
+    /// [`VolumeView::cell`]: the trilinear cell of `u` (clamped into the box) and the fractions.
+    #[inline(always)]
+    fn cell(&self, u: [f32; 3]) -> ([usize; 3], [f32; 3]) {
+        let mut c = [0usize; 3];
+        let mut t = [0f32; 3];
+        for a in 0..3 {
+            let f = if u[a] > 0.0 { u[a] } else { 0.0 };
+            let f = if f < self.hi[a] { f } else { self.hi[a] };
+            // SAFETY: f is finite and in [0, n − 1], so its truncation fits a u32.
+            let i = (unsafe { f.to_int_unchecked::<u32>() } as usize).min(self.last[a]);
+            c[a] = i;
+            t[a] = f - i as f32;
+        }
+        (c, t)
+    }
+
+    /// [`Occupancy::visible_cell`] for a cell from [`Fetch::cell`].
+    #[inline(always)]
+    fn visible(&self, c: [usize; 3]) -> bool {
+        let i = ((c[2] >> 3) * self.by + (c[1] >> 3)) * self.bx + (c[0] >> 3);
+        debug_assert!(i < self.visible.len());
+        // SAFETY: c[a] ≤ n_a − 2 (see `cell`), so c[a] >> 3 < ⌈(n_a − 1)/8⌉, the block count
+        // of the axis; the occupancy has that block grid (asserted in `new`), so i < len.
+        unsafe { *self.visible.get_unchecked(i) }
+    }
+
+    /// [`VolumeView::interpolate`] in cell `c` from [`Fetch::cell`].
+    #[inline(always)]
+    fn interpolate(&self, c: [usize; 3], t: [f32; 3]) -> f32 {
+        let (nx, nxy) = (self.nx, self.nxy);
+        let b = c[2] * nxy + c[1] * nx + c[0];
+        let b2 = b + nxy;
+        debug_assert!(b2 + nx + 1 < self.data.len());
+        let at = |i: usize| {
+            // SAFETY: c[a] ≤ n_a − 2 on every axis (see `cell`) and the view holds nx·ny·nz
+            // values (asserted in `new`), so i ≤ b2 + nx + 1 < len.
+            unsafe { *self.data.get_unchecked(i) }
+        };
+        let (c000, c100, c010, c110) = (at(b), at(b + 1), at(b + nx), at(b + nx + 1));
+        let (c001, c101, c011, c111) = (at(b2), at(b2 + 1), at(b2 + nx), at(b2 + nx + 1));
+        let [tx, ty, tz] = t;
+        let c00 = c000 + tx * (c100 - c000);
+        let c10 = c010 + tx * (c110 - c010);
+        let c01 = c001 + tx * (c101 - c001);
+        let c11 = c011 + tx * (c111 - c011);
+        let c0 = c00 + ty * (c10 - c00);
+        let c1 = c01 + ty * (c11 - c01);
+        c0 + tz * (c1 - c0)
+    }
+
+    /// The LUT entry of value `v`.
+    #[inline(always)]
+    fn lut(&self, v: f32) -> [f32; 4] {
+        // lut_index is at most LUT_SIZE − 1 (a power of two): the mask changes nothing and
+        // lets the compiler drop the bounds check
+        self.lut[lut_index(v) & (LUT_SIZE - 1)]
+    }
+}
+
 #[inline(always)]
 fn q8(v: f32) -> f32 {
     (v * 255.0).round() * (1.0 / 255.0)
@@ -399,7 +504,24 @@ impl<'a> Slicer<'a> {
         self.geo.delta
     }
 
-    fn composite(&self, r: &IndexRay, offset: f64) -> [f32; 4] {
+    fn fetch(&self) -> Fetch<'_> {
+        let lut = if self.lut.is_empty() {
+            &self.ext
+        } else {
+            &self.lut
+        };
+        Fetch::new(&self.geo.vol, &self.occ, lut)
+    }
+
+    /// One ray, back to front; `Q8`: 8-bit compositing, `PERSP`: perspective (per-ray opacity
+    /// from the extinction LUT). Monomorphized so the inner loop has no mode branches.
+    #[inline(always)]
+    fn composite<const Q8: bool, const PERSP: bool>(
+        &self,
+        f: &Fetch<'_>,
+        r: &IndexRay,
+        offset: f64,
+    ) -> [f32; 4] {
         let g = &self.geo;
         let d = g.delta;
         // planes k with near + (k + δ)Δ in [z0, z1]
@@ -416,39 +538,106 @@ impl<'a> Slicer<'a> {
         let b = r.b.map(|v| v as f32);
         let mut acc = [0.0f32; 4];
         let ratio = (d * r.len / self.reference) as f32;
-        let perspective = self.lut.is_empty();
         // one step back to front, in voxel-index units
         let du = [0, 1, 2].map(|i| -b[i] * d as f32);
         let mut k = k_hi as isize;
         while k >= k_lo as isize {
             let z = (z_base + k as f64 * d) as f32;
             let u = [a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]];
-            let (cell, frac) = g.vol.cell(u);
-            if !self.occ.visible_cell(cell) {
+            let (cell, frac) = f.cell(u);
+            if !f.visible(cell) {
                 // opacity 0 (and colour 0) here and over the rest of the block: the composite
                 // would not change
                 k -= 1 + self.occ.steps_in_block(u, du, cell) as isize;
                 continue;
             }
             k -= 1;
-            let v = g.vol.interpolate(cell, frac);
-            let s = if perspective {
-                let e = self.ext[lut_index(v)];
+            let v = f.interpolate(cell, frac);
+            let s = if PERSP {
+                let e = f.lut(v);
                 let al = 1.0 - (-e[3] * ratio).exp();
                 [e[0] * al, e[1] * al, e[2] * al, al]
             } else {
-                self.lut[lut_index(v)]
+                f.lut(v)
             };
             let t = 1.0 - s[3];
             for c in 0..4 {
                 acc[c] = s[c] + t * acc[c];
             }
-            if self.compositing == Compositing::Bits8 {
+            if Q8 {
                 acc = acc.map(q8);
             }
         }
         acc
     }
+
+    /// Runs `render` with the ray function of this slicer's modes.
+    fn dispatch<T>(
+        &self,
+        render: impl FnOnce(&(dyn Fn(&IndexRay, f64) -> [f32; 4] + Sync)) -> T,
+    ) -> T {
+        let f = self.fetch();
+        let q8 = self.compositing == Compositing::Bits8;
+        let wide = avx2();
+        macro_rules! go {
+            ($q:literal, $p:literal) => {
+                if wide {
+                    // SAFETY: the CPU has AVX2 (checked by `avx2`).
+                    render(&|r, o| unsafe { slice_avx2::<$q, $p>(self, &f, r, o) })
+                } else {
+                    render(&|r, o| self.composite::<$q, $p>(&f, r, o))
+                }
+            };
+        }
+        match (q8, self.lut.is_empty()) {
+            (false, false) => go!(false, false),
+            (true, false) => go!(true, false),
+            (false, true) => go!(false, true),
+            (true, true) => go!(true, true),
+        }
+    }
+}
+
+/// Whether the AVX2 builds of the ray loops can run here. They are the same code compiled
+/// with wider instructions (VEX encoding, SSE4.1 rounding for `ceil`/`floor`); Rust never fuses
+/// a multiply and an add by itself, so every result is bit for bit that of the baseline build.
+fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`Slicer::composite`] compiled for AVX2.
+///
+/// # Safety
+/// Only on CPUs with AVX2 (see [`avx2`]).
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
+unsafe fn slice_avx2<const Q8: bool, const PERSP: bool>(
+    s: &Slicer<'_>,
+    f: &Fetch<'_>,
+    r: &IndexRay,
+    offset: f64,
+) -> [f32; 4] {
+    s.composite::<Q8, PERSP>(f, r, offset)
+}
+
+/// [`RayMarcher::march`] compiled for AVX2.
+///
+/// # Safety
+/// Only on CPUs with AVX2 (see [`avx2`]).
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
+unsafe fn march_avx2<const Q8: bool>(
+    m: &RayMarcher<'_>,
+    f: &Fetch<'_>,
+    r: &IndexRay,
+    offset: f64,
+) -> [f32; 4] {
+    m.march::<Q8>(f, r, offset)
 }
 
 impl Slicer<'_> {
@@ -456,15 +645,13 @@ impl Slicer<'_> {
     /// its own plane offset, written straight into its pixels (equal to [`interleave_classes`]
     /// and to the general interleaver, without the class images).
     pub fn render_layout(&self, layout: &Layout) -> Result<Vec<f32>> {
-        self.geo
-            .render_classes(layout, |r, off| self.composite(r, off))
+        self.dispatch(|f| self.geo.render_classes(layout, f))
     }
 }
 
 impl GridRenderer for Slicer<'_> {
     fn render_grid(&self, grid: &Grid, out: &mut [f32]) -> Result<()> {
-        self.geo
-            .for_grid(grid, out, |r, off| self.composite(r, off))
+        self.dispatch(|f| self.geo.for_grid(grid, out, f))
     }
 }
 
@@ -540,7 +727,10 @@ impl<'a> RayMarcher<'a> {
         self.step
     }
 
-    fn march(&self, r: &IndexRay, offset: f64) -> [f32; 4] {
+    /// One ray, front to back; `Q8`: 8-bit compositing (monomorphized: no mode branch in the
+    /// inner loop).
+    #[inline(always)]
+    fn march<const Q8: bool>(&self, f: &Fetch<'_>, r: &IndexRay, offset: f64) -> [f32; 4] {
         let dz = self.step / r.len;
         // samples z0 + (k + δ)·dz from the box entry, kept where they can meet visible blocks
         let k0 = ((r.c0 - r.z0) / dz - offset).ceil().max(0.0);
@@ -557,19 +747,19 @@ impl<'a> RayMarcher<'a> {
         while k <= k1 {
             let z = (z0 + k as f64 * dz) as f32;
             let u = [a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]];
-            let (cell, frac) = self.geo.vol.cell(u);
-            if !self.occ.visible_cell(cell) {
+            let (cell, frac) = f.cell(u);
+            if !f.visible(cell) {
                 k += 1 + self.occ.steps_in_block(u, du, cell);
                 continue;
             }
             k += 1;
-            let v = self.geo.vol.interpolate(cell, frac);
-            let s = self.lut[lut_index(v)];
+            let v = f.interpolate(cell, frac);
+            let s = f.lut(v);
             let t = 1.0 - acc[3];
             for c in 0..4 {
                 acc[c] += t * s[c];
             }
-            if self.compositing == Compositing::Bits8 {
+            if Q8 {
                 acc = acc.map(q8);
             }
             if acc[3] >= self.stop {
@@ -578,19 +768,36 @@ impl<'a> RayMarcher<'a> {
         }
         acc
     }
+
+    /// Runs `render` with the ray function of this marcher's compositing.
+    fn dispatch<T>(
+        &self,
+        render: impl FnOnce(&(dyn Fn(&IndexRay, f64) -> [f32; 4] + Sync)) -> T,
+    ) -> T {
+        let f = Fetch::new(&self.geo.vol, &self.occ, &self.lut);
+        let q8 = self.compositing == Compositing::Bits8;
+        match (q8, avx2()) {
+            // SAFETY: the CPU has AVX2 (checked by `avx2`).
+            (true, true) => render(&|r, o| unsafe { march_avx2::<true>(self, &f, r, o) }),
+            // SAFETY: as above.
+            (false, true) => render(&|r, o| unsafe { march_avx2::<false>(self, &f, r, o) }),
+            (true, false) => render(&|r, o| self.march::<true>(&f, r, o)),
+            (false, false) => render(&|r, o| self.march::<false>(&f, r, o)),
+        }
+    }
 }
 
 impl RayMarcher<'_> {
     /// Renders a layout of [`volume_layout`] into the H × W × 4 image (see
     /// [`Slicer::render_layout`]).
     pub fn render_layout(&self, layout: &Layout) -> Result<Vec<f32>> {
-        self.geo.render_classes(layout, |r, off| self.march(r, off))
+        self.dispatch(|f| self.geo.render_classes(layout, f))
     }
 }
 
 impl GridRenderer for RayMarcher<'_> {
     fn render_grid(&self, grid: &Grid, out: &mut [f32]) -> Result<()> {
-        self.geo.for_grid(grid, out, |r, off| self.march(r, off))
+        self.dispatch(|f| self.geo.for_grid(grid, out, f))
     }
 }
 
