@@ -112,6 +112,18 @@ pub struct GridLayers {
     pub(crate) format: wgpu::TextureFormat,
 }
 
+impl GridLayers {
+    /// A 2-D view of layer `k`, to render one grid into.
+    pub(crate) fn layer_view(&self, k: usize) -> wgpu::TextureView {
+        self.texture.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2),
+            base_array_layer: k as u32,
+            array_layer_count: Some(1),
+            ..Default::default()
+        })
+    }
+}
+
 /// An IEEE half-precision value as f32.
 fn f16_to_f32(h: u16) -> f32 {
     let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };

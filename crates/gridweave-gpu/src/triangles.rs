@@ -309,12 +309,7 @@ impl<'a> TriangleRenderer<'a> {
         };
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         for (k, g) in grids.iter().enumerate() {
-            let lview = layers.texture.create_view(&wgpu::TextureViewDescriptor {
-                dimension: Some(wgpu::TextureViewDimension::D2),
-                base_array_layer: k as u32,
-                array_layer_count: Some(1),
-                ..Default::default()
-            });
+            let lview = layers.layer_view(k);
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("grid"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {

@@ -577,12 +577,7 @@ impl<'c> VolumeRenderer<'c> {
                     entries: &entries,
                 });
                 for (k, g) in grids.iter().enumerate() {
-                    let lview = layers.texture.create_view(&wgpu::TextureViewDescriptor {
-                        dimension: Some(wgpu::TextureViewDimension::D2),
-                        base_array_layer: k as u32,
-                        array_layer_count: Some(1),
-                        ..Default::default()
-                    });
+                    let lview = layers.layer_view(k);
                     let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                         label: Some("slices"),
                         color_attachments: &[Some(wgpu::RenderPassColorAttachment {

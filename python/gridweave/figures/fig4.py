@@ -7,14 +7,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from gridweave.figures.raster_panels import draw, run_cases
+from gridweave.figures.raster_panels import draw, run_cases, three_methods
 
-CASES: dict[str, dict[str, Any]] = {
-    "accumulation": {"method": "accumulation", "spp": 16, "label": "accumulation buffer, 16 spp"},
-    "interleaved": {"method": "interleaved", "spp": 16, "tile": 2,
-                    "label": "interleaved 2x2 (64-sample 3-D blue noise)"},
-    "independent": {"method": "independent", "spp": 16, "label": "independent, 16 spp"},
-}
+CASES: dict[str, dict[str, Any]] = three_methods(16, "interleaved 2x2 (64-sample 3-D blue noise)")
 
 
 def make(out: Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:

@@ -123,3 +123,18 @@ def draw(
         imageio.save_png(out / f"{stem}_{name}.png", img)
     with atomic_path(out / f"{stem}.json") as tmp:
         tmp.write_text(json.dumps(res, indent=2))
+
+
+def three_methods(spp: int, interleaved_label: str, tile: float = 2) -> dict[str, dict[str, Any]]:
+    """The accumulation / interleaved / independent cases of a figure at equal spp.
+
+    Examples
+    --------
+    >>> sorted(three_methods(16, "interleaved 2x2"))
+    ['accumulation', 'independent', 'interleaved']
+    """
+    return {
+        "accumulation": {"method": "accumulation", "spp": spp, "label": f"accumulation buffer, {spp} spp"},
+        "interleaved": {"method": "interleaved", "spp": spp, "tile": tile, "label": interleaved_label},
+        "independent": {"method": "independent", "spp": spp, "label": f"independent, {spp} spp"},
+    }
