@@ -233,25 +233,41 @@ impl<'a> VolumeView<'a> {
     #[inline(always)]
     pub(crate) fn interpolate(&self, c: [usize; 3], t: [f32; 3]) -> f32 {
         let [nx, ny, _] = self.dims;
-        let b = (c[2] * ny + c[1]) * nx + c[0];
-        let b2 = b + nx * ny;
-        debug_assert!(b2 + nx + 1 < self.data.len());
-        let at = |i: usize| {
-            // SAFETY: c[a] ≤ n_a − 2 on every axis (see `cell`) and the view's length is
-            // nx·ny·nz (checked at construction), so i ≤ b2 + nx + 1 < len.
-            unsafe { *self.data.get_unchecked(i) }
-        };
-        let (c000, c100, c010, c110) = (at(b), at(b + 1), at(b + nx), at(b + nx + 1));
-        let (c001, c101, c011, c111) = (at(b2), at(b2 + 1), at(b2 + nx), at(b2 + nx + 1));
-        let [tx, ty, tz] = t;
-        let c00 = c000 + tx * (c100 - c000);
-        let c10 = c010 + tx * (c110 - c010);
-        let c01 = c001 + tx * (c101 - c001);
-        let c11 = c011 + tx * (c111 - c011);
-        let c0 = c00 + ty * (c10 - c00);
-        let c1 = c01 + ty * (c11 - c01);
-        c0 + tz * (c1 - c0)
+        // SAFETY (of the call): the view's length is nx·ny·nz (checked at construction) and
+        // `cell` keeps c[a] ≤ n_a − 2 on every axis.
+        unsafe { trilinear(self.data, nx, nx * ny, c, t) }
     }
+}
+
+/// Trilinear interpolation of an x-fastest grid of row length `nx` and slice size `nxy`, in
+/// cell `c` at fractions `t`: the one formula the slicer, the ray marcher and the view share.
+///
+/// # Safety
+/// Cell `c` and its far corner must lie in `data`: c[2]·nxy + c[1]·nx + c[0] + nxy + nx + 1 <
+/// data.len() (true when c[a] ≤ n_a − 2 on every axis of an nx × ny × nz volume).
+#[inline(always)]
+pub(crate) unsafe fn trilinear(
+    data: &[f32],
+    nx: usize,
+    nxy: usize,
+    c: [usize; 3],
+    t: [f32; 3],
+) -> f32 {
+    let b = c[2] * nxy + c[1] * nx + c[0];
+    let b2 = b + nxy;
+    debug_assert!(b2 + nx + 1 < data.len());
+    // SAFETY: every index is at most b2 + nx + 1, in bounds by the caller's contract.
+    let at = |i: usize| unsafe { *data.get_unchecked(i) };
+    let (c000, c100, c010, c110) = (at(b), at(b + 1), at(b + nx), at(b + nx + 1));
+    let (c001, c101, c011, c111) = (at(b2), at(b2 + 1), at(b2 + nx), at(b2 + nx + 1));
+    let [tx, ty, tz] = t;
+    let c00 = c000 + tx * (c100 - c000);
+    let c10 = c010 + tx * (c110 - c010);
+    let c01 = c001 + tx * (c101 - c001);
+    let c11 = c011 + tx * (c111 - c011);
+    let c0 = c00 + ty * (c10 - c00);
+    let c1 = c01 + ty * (c11 - c01);
+    c0 + tz * (c1 - c0)
 }
 
 #[cfg(test)]

@@ -398,25 +398,9 @@ impl<'a> Fetch<'a> {
     /// [`VolumeView::interpolate`] in cell `c` from [`Fetch::cell`].
     #[inline(always)]
     fn interpolate(&self, c: [usize; 3], t: [f32; 3]) -> f32 {
-        let (nx, nxy) = (self.nx, self.nxy);
-        let b = c[2] * nxy + c[1] * nx + c[0];
-        let b2 = b + nxy;
-        debug_assert!(b2 + nx + 1 < self.data.len());
-        let at = |i: usize| {
-            // SAFETY: c[a] ≤ n_a − 2 on every axis (see `cell`) and the view holds nx·ny·nz
-            // values (asserted in `new`), so i ≤ b2 + nx + 1 < len.
-            unsafe { *self.data.get_unchecked(i) }
-        };
-        let (c000, c100, c010, c110) = (at(b), at(b + 1), at(b + nx), at(b + nx + 1));
-        let (c001, c101, c011, c111) = (at(b2), at(b2 + 1), at(b2 + nx), at(b2 + nx + 1));
-        let [tx, ty, tz] = t;
-        let c00 = c000 + tx * (c100 - c000);
-        let c10 = c010 + tx * (c110 - c010);
-        let c01 = c001 + tx * (c101 - c001);
-        let c11 = c011 + tx * (c111 - c011);
-        let c0 = c00 + ty * (c10 - c00);
-        let c1 = c01 + ty * (c11 - c01);
-        c0 + tz * (c1 - c0)
+        // SAFETY: `cell` keeps c[a] ≤ n_a − 2 on every axis and the view holds nx·ny·nz
+        // values (asserted in `new`).
+        unsafe { super::trilinear(self.data, self.nx, self.nxy, c, t) }
     }
 
     /// The LUT entry of value `v`.
