@@ -510,23 +510,7 @@ impl Poly {
     /// Keeps the part where `f ≥ 0` (f affine), as [`clip_plane`] does.
     fn clip(&self, f: impl Fn(&[f64; 3]) -> f64) -> Poly {
         let mut out = Poly::default();
-        let n = self.n;
-        for i in 0..n {
-            let a = self.v[i];
-            let b = self.v[(i + 1) % n];
-            let (fa, fb) = (f(&a), f(&b));
-            if fa >= 0.0 {
-                out.push(a);
-            }
-            if (fa >= 0.0) != (fb >= 0.0) {
-                let s = fa / (fa - fb);
-                out.push([
-                    a[0] + s * (b[0] - a[0]),
-                    a[1] + s * (b[1] - a[1]),
-                    a[2] + s * (b[2] - a[2]),
-                ]);
-            }
-        }
+        clip_each(self.as_slice(), f, |v| out.push(v));
         out
     }
 }
@@ -561,25 +545,31 @@ fn clip_guard(poly: Poly, size: [f64; 2]) -> Poly {
 
 /// Keeps the part of a convex polygon where `f ≥ 0` (f affine).
 pub(crate) fn clip_plane(poly: &[[f64; 3]], f: impl Fn(&[f64; 3]) -> f64) -> Vec<[f64; 3]> {
+    let mut out = Vec::with_capacity(poly.len() + 1);
+    clip_each(poly, f, |v| out.push(v));
+    out
+}
+
+/// One Sutherland–Hodgman step: hands `push` the vertices of the part of the convex polygon
+/// where `f ≥ 0`, in order (shared by the fixed-size and the growable polygon).
+fn clip_each(poly: &[[f64; 3]], f: impl Fn(&[f64; 3]) -> f64, mut push: impl FnMut([f64; 3])) {
     let n = poly.len();
-    let mut out = Vec::with_capacity(n + 1);
     for i in 0..n {
         let a = poly[i];
         let b = poly[(i + 1) % n];
         let (fa, fb) = (f(&a), f(&b));
         if fa >= 0.0 {
-            out.push(a);
+            push(a);
         }
         if (fa >= 0.0) != (fb >= 0.0) {
             let s = fa / (fa - fb);
-            out.push([
+            push([
                 a[0] + s * (b[0] - a[0]),
                 a[1] + s * (b[1] - a[1]),
                 a[2] + s * (b[2] - a[2]),
             ]);
         }
     }
-    out
 }
 
 /// Shirley–Chiu concentric map of [0, 1)² onto the unit disk.
