@@ -2,6 +2,7 @@
 //! coordinates, clipped to the volume's box and to its visible blocks, the depth range of the
 //! planes, and the loops over a grid's or the pixel classes' rays.
 use super::camera::{Camera, Projection, Ray};
+use super::lanes::{PacketFn, LANES};
 use super::classes::ClassLayout;
 use super::VolumeView;
 use crate::error::{invalid, Result};
@@ -54,6 +55,7 @@ pub(super) struct Geometry<'a> {
 
 /// A ray in voxel-index space: index(z) = a + z·b; it enters the box at z0 and leaves at z1,
 /// and can only meet visible blocks for z in [c0, c1].
+#[derive(Clone, Copy, Debug)]
 pub(super) struct IndexRay {
     pub(super) a: [f64; 3],
     pub(super) b: [f64; 3],
@@ -109,7 +111,7 @@ impl<'a> Geometry<'a> {
         &self,
         classes: &ClassLayout,
         watch: &Watch,
-        f: impl Fn(&IndexRay, f64) -> [f32; 4] + Sync,
+        f: &PacketFn<'_>,
     ) -> Result<Vec<f32>> {
         let m = classes.tile();
         let [w, h] = classes.size();
@@ -128,19 +130,46 @@ impl<'a> Geometry<'a> {
                     if b >= g.size[1] {
                         continue;
                     }
-                    for a in 0..g.size[0] {
-                        let p = g.position(a, b);
-                        let c = match self.index_ray(p[0], p[1]) {
-                            Some(r) => f(&r, offset),
-                            None => [0.0; 4],
-                        };
+                    // packets of neighbouring pixels of the class, scattered straight into
+                    // their pixels
+                    self.packets(g, b, offset, f, |a, c| {
                         let x = i0 + a * m;
-                        row[x * 4..x * 4 + 4].copy_from_slice(&c);
-                    }
+                        row[x * 4..x * 4 + 4].copy_from_slice(c);
+                    });
                 }
                 watch.advance(1)
             })?;
         Ok(out)
+    }
+
+    /// Renders row `b` of grid `g` in packets of neighbouring samples with `f`, handing each
+    /// sample's column and colour to `put`.
+    #[inline]
+    fn packets(
+        &self,
+        g: &Grid,
+        b: usize,
+        offset: f64,
+        f: &PacketFn<'_>,
+        mut put: impl FnMut(usize, &[f32; 4]),
+    ) {
+        let mut rays = [None; LANES];
+        let mut cols = [[0.0f32; 4]; LANES];
+        for a0 in (0..g.size[0]).step_by(LANES) {
+            let n = LANES.min(g.size[0] - a0);
+            for (l, r) in rays[..n].iter_mut().enumerate() {
+                let p = g.position(a0 + l, b);
+                *r = self.index_ray(p[0], p[1]);
+            }
+            if rays[..n].iter().any(Option::is_some) {
+                f(&rays[..n], offset, &mut cols[..n]);
+            } else {
+                cols = [[0.0; 4]; LANES];
+            }
+            for (l, c) in cols[..n].iter().enumerate() {
+                put(a0 + l, c);
+            }
+        }
     }
 
     /// Renders each sample of the grid with `f(ray, depth offset) -> rgba`, rows in parallel.
@@ -148,7 +177,7 @@ impl<'a> Geometry<'a> {
         &self,
         grid: &Grid,
         out: &mut [f32],
-        f: impl Fn(&IndexRay, f64) -> [f32; 4] + Sync,
+        f: &PacketFn<'_>,
     ) -> Result<()> {
         if out.len() != grid.len() * 4 {
             return Err(invalid(format!(
@@ -170,14 +199,9 @@ impl<'a> Geometry<'a> {
             return Ok(());
         }
         out.par_chunks_mut(w * 4).enumerate().for_each(|(b, row)| {
-            for a in 0..w {
-                let p = grid.position(a, b);
-                let c = match self.index_ray(p[0], p[1]) {
-                    Some(r) => f(&r, offset),
-                    None => [0.0; 4],
-                };
-                row[a * 4..a * 4 + 4].copy_from_slice(&c);
-            }
+            self.packets(grid, b, offset, f, |a, c| {
+                row[a * 4..a * 4 + 4].copy_from_slice(c)
+            });
         });
         Ok(())
     }

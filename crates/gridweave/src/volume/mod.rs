@@ -17,7 +17,8 @@
 //! The modules, one concept each: [`offsets`](DepthOffsets) (the 1-D sampler of the depth
 //! offsets), `classes` (the class layout), `camera`, `geometry` (rays in voxel-index space,
 //! clipped to the box and the visible blocks), `fetch` (the per-sample reads on hoisted
-//! invariants), `slicer`, `raymarch`, `simd` (the AVX2 builds of the ray loops), `options`,
+//! invariants), `lanes` (packets of neighbouring rays, sampled together in SIMD lanes),
+//! `slicer`, `raymarch`, `options`,
 //! `render`, with `occupancy` (empty-space skipping), `tf` and `synth` (test volumes).
 //! Empty space is skipped exactly: blocks whose value range the transfer function maps to
 //! opacity 0 ([`BlockRanges`]) are crossed without sampling.
@@ -32,12 +33,12 @@ mod camera;
 mod classes;
 mod fetch;
 mod geometry;
+mod lanes;
 mod occupancy;
 mod offsets;
 mod options;
 mod raymarch;
 mod render;
-mod simd;
 mod slicer;
 mod synth;
 mod tf;

@@ -149,27 +149,38 @@ impl Occupancy {
         self.visible[(b[2] * self.blocks[1] + b[1]) * self.blocks[0] + b[0]]
     }
     /// How many further steps `du` from `u` (in cell `c`) surely stay in the same block (with
-    /// a margin of 1/1000 voxel against rounding), so an empty block is crossed in one go.
-    #[inline]
-    pub(crate) fn steps_in_block(&self, u: [f32; 3], du: [f32; 3], c: [usize; 3]) -> usize {
+    /// a margin of 1/1000 voxel against rounding), so an empty block is crossed in one go; in
+    /// every lane, as a whole number of steps (at most 10^9).
+    #[inline(always)]
+    pub(crate) fn steps_in_block<const L: usize>(
+        u: &[[f32; L]; 3],
+        du: &[[f32; L]; 3],
+        c: &[[u32; L]; 3],
+    ) -> [f32; L] {
         const MARGIN: f32 = 1e-3;
-        let mut t = f32::INFINITY;
+        let mut t = [f32::INFINITY; L];
         for a in 0..3 {
-            let lo = ((c[a] >> SHIFT) << SHIFT) as f32;
-            let ta = if du[a] > 0.0 {
-                (lo + BLOCK as f32 - MARGIN - u[a]) / du[a]
-            } else if du[a] < 0.0 {
-                (u[a] - lo - MARGIN) / -du[a]
+            for l in 0..L {
+                let lo = ((c[a][l] >> SHIFT) << SHIFT) as f32;
+                let d = du[a][l];
+                let ta = if d > 0.0 {
+                    (lo + BLOCK as f32 - MARGIN - u[a][l]) / d
+                } else if d < 0.0 {
+                    (u[a][l] - lo - MARGIN) / -d
+                } else {
+                    f32::INFINITY
+                };
+                t[l] = t[l].min(ta);
+            }
+        }
+        t.map(|t| {
+            if t >= 1.0 {
+                // SAFETY: t.min(1e9) is in [1, 10^9]: its truncation fits an i32.
+                unsafe { t.min(1e9).to_int_unchecked::<i32>() as f32 }
             } else {
-                f32::INFINITY
-            };
-            t = t.min(ta);
-        }
-        if t >= 1.0 {
-            (t.min(1e9)) as usize
-        } else {
-            0
-        }
+                0.0
+            }
+        })
     }
     /// The index-space box around every block that can be visible (`None`: nothing is).
     pub(crate) fn visible_box(&self, dims: [usize; 3]) -> Option<([f64; 3], [f64; 3])> {

@@ -5,13 +5,14 @@ use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
 use super::occupancy::{BlockRanges, Occupancy};
-use super::options::{q8, Compositing};
-use super::simd;
+use super::options::{q8 as q8_round, Compositing};
+use super::lanes::{Lanes, PacketFn, LANES};
 use super::tf::TransferFunction;
 use super::VolumeView;
 use crate::error::{invalid, Result};
 use crate::layout::{Grid, GridRenderer};
 use crate::watch::Watch;
+use crate::wide::SimdPath;
 
 /// An equidistant ray marcher: samples Δ apart along each ray (Δ = the slicer's plane
 /// spacing for the same P), starting at the ray's entry into the box shifted by the grid's
@@ -23,6 +24,7 @@ pub struct RayMarcher<'a> {
     stop: f32,
     compositing: Compositing,
     occ: Occupancy,
+    path: SimdPath,
 }
 
 impl<'a> RayMarcher<'a> {
@@ -78,6 +80,7 @@ impl<'a> RayMarcher<'a> {
             stop: early_termination,
             compositing,
             occ,
+            path: SimdPath::current(),
         })
     }
     /// Distance between samples along a ray, world units.
@@ -85,68 +88,84 @@ impl<'a> RayMarcher<'a> {
         self.step
     }
 
-    /// One ray, front to back; `Q8`: 8-bit compositing (monomorphized: no mode branch in the
-    /// inner loop).
+    /// A packet of neighbouring rays (at most `L`; `None`: a ray that misses the box), front
+    /// to back, into `out`; `q8`: 8-bit compositing. Each lane takes the samples, skips and
+    /// f32 operations of one ray marched alone, in the same order; a lane stops at its last
+    /// sample or when its opacity reaches the early-termination threshold, the packet when
+    /// every lane has stopped.
     #[inline(always)]
-    pub(super) fn march<const Q8: bool>(
+    pub(super) fn march<const L: usize>(
         &self,
         f: &Fetch<'_>,
-        r: &IndexRay,
+        rays: &[Option<IndexRay>],
         offset: f64,
-    ) -> [f32; 4] {
-        let dz = self.step / r.len;
-        // samples z0 + (k + δ)·dz from the box entry, kept where they can meet visible blocks
-        let k0 = ((r.c0 - r.z0) / dz - offset).ceil().max(0.0);
-        let k1 = ((r.c1.min(r.z1) - r.z0) / dz - offset).floor();
-        if k1 < k0 {
-            return [0.0; 4];
-        }
-        let z0 = r.z0 + offset * dz;
-        let a = r.a.map(|v| v as f32);
-        let b = r.b.map(|v| v as f32);
-        let mut acc = [0.0f32; 4];
-        let du = [0, 1, 2].map(|i| b[i] * dz as f32);
-        let (mut k, k1) = (k0 as usize, k1 as usize);
-        while k <= k1 {
-            let z = (z0 + k as f64 * dz) as f32;
-            let u = [a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]];
-            let (cell, frac) = f.cell(u);
-            if !f.visible(cell) {
-                k += 1 + self.occ.steps_in_block(u, du, cell);
-                continue;
-            }
-            k += 1;
-            let v = f.interpolate(cell, frac);
-            let s = f.lut(v);
-            let t = 1.0 - acc[3];
-            for c in 0..4 {
-                acc[c] += t * s[c];
-            }
-            if Q8 {
-                acc = acc.map(q8);
-            }
-            if acc[3] >= self.stop {
-                break;
+        q8: bool,
+        out: &mut [[f32; 4]],
+    ) {
+        let mut p = Lanes::<L>::default();
+        for (l, r) in rays.iter().enumerate().take(L) {
+            let Some(r) = r else { continue };
+            let dz = self.step / r.len;
+            // samples z0 + (k + δ)·dz from the box entry, kept where they can meet visible blocks
+            let k0 = ((r.c0 - r.z0) / dz - offset).ceil().max(0.0);
+            let k1 = ((r.c1.min(r.z1) - r.z0) / dz - offset).floor();
+            if k1 >= k0 {
+                p.start(l, r, k0, k1, r.z0 + offset * dz, dz, dz as f32);
             }
         }
-        acc
+        let mut acc = [[0.0f32; L]; 4];
+        while p.any() {
+            let (u, c, t) = p.sample(f);
+            let vis = f.visible(&c);
+            let v = f.interpolate(&c, &t);
+            let s = f.lut(&v);
+            for l in 0..L {
+                let live = p.active[l] && vis[l];
+                let t = 1.0 - acc[3][l];
+                for ch in 0..4 {
+                    let n = acc[ch][l] + t * s[ch][l];
+                    let n = if q8 { q8_round(n) } else { n };
+                    acc[ch][l] = if live { n } else { acc[ch][l] };
+                }
+            }
+            p.advance(&u, &c, &vis, 1.0);
+            for l in 0..L {
+                p.active[l] &= acc[3][l] < self.stop;
+            }
+        }
+        for (l, o) in out.iter_mut().enumerate().take(L) {
+            *o = [acc[0][l], acc[1][l], acc[2][l], acc[3][l]];
+        }
     }
 
-    /// Runs `render` with the ray function of this marcher's compositing.
-    fn dispatch<T>(
-        &self,
-        render: impl FnOnce(&(dyn Fn(&IndexRay, f64) -> [f32; 4] + Sync)) -> T,
-    ) -> T {
+    /// Runs `render` with the packet function of this marcher's compositing and SIMD path.
+    fn dispatch<T>(&self, render: impl FnOnce(&PacketFn<'_>) -> T) -> T {
         let f = Fetch::new(&self.geo.vol, &self.occ, &self.lut);
         let q8 = self.compositing == Compositing::Bits8;
-        match (q8, simd::avx2()) {
-            // SAFETY: the CPU has AVX2 (checked by `simd::avx2`).
-            (true, true) => render(&|r, o| unsafe { simd::march_avx2::<true>(self, &f, r, o) }),
-            // SAFETY: as above.
-            (false, true) => render(&|r, o| unsafe { simd::march_avx2::<false>(self, &f, r, o) }),
-            (true, false) => render(&|r, o| self.march::<true>(&f, r, o)),
-            (false, false) => render(&|r, o| self.march::<false>(&f, r, o)),
-        }
+        let path = self.path;
+        render(&|rays, o, out| {
+            crate::wide_dispatch!(
+                path,
+                (
+                    m: &RayMarcher<'_> = self,
+                    f: &Fetch<'_> = &f,
+                    rays: &[Option<IndexRay>] = rays,
+                    o: f64 = o,
+                    q8: bool = q8,
+                    out: &mut [[f32; 4]] = out,
+                ) -> () {
+                    m.march::<LANES>(f, rays, o, q8, out)
+                }
+            )
+        })
+    }
+
+    /// The same renderer on another SIMD path (which must be available on this CPU; tests
+    /// compare the paths).
+    #[cfg(test)]
+    pub(crate) fn with_path(mut self, path: SimdPath) -> Self {
+        self.path = path;
+        self
     }
 }
 

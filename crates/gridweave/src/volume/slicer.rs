@@ -4,13 +4,14 @@ use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
 use super::occupancy::{BlockRanges, Occupancy};
-use super::options::{q8, Compositing};
-use super::simd;
+use super::options::{q8 as q8_round, Compositing};
+use super::lanes::{Lanes, PacketFn, LANES};
 use super::tf::TransferFunction;
 use super::VolumeView;
 use crate::error::Result;
 use crate::layout::{Grid, GridRenderer};
 use crate::watch::Watch;
+use crate::wide::SimdPath;
 
 /// Texture-based slicing (Cabral et al. 1994): P planes perpendicular to the view axis,
 /// spaced evenly over the box's depth, each a regular pixel grid sampled with trilinear
@@ -25,6 +26,7 @@ pub struct Slicer<'a> {
     reference: f64,
     compositing: Compositing,
     occ: Occupancy,
+    path: SimdPath,
 }
 
 impl<'a> Slicer<'a> {
@@ -76,6 +78,7 @@ impl<'a> Slicer<'a> {
             reference,
             compositing,
             occ,
+            path: SimdPath::current(),
         })
     }
     /// Depth between planes, world units.
@@ -92,88 +95,98 @@ impl<'a> Slicer<'a> {
         Fetch::new(&self.geo.vol, &self.occ, lut)
     }
 
-    /// One ray, back to front; `Q8`: 8-bit compositing, `PERSP`: perspective (per-ray opacity
-    /// from the extinction LUT). Monomorphized so the inner loop has no mode branches.
+    /// A packet of neighbouring rays (at most `L`; `None`: a ray that misses the box), back
+    /// to front, into `out`; `q8`: 8-bit compositing, `persp`: perspective (per-ray opacity
+    /// from the extinction LUT). Each lane takes the planes, skips and f32 operations of one
+    /// ray composited alone, in the same order.
     #[inline(always)]
-    pub(super) fn composite<const Q8: bool, const PERSP: bool>(
+    pub(super) fn composite<const L: usize>(
         &self,
         f: &Fetch<'_>,
-        r: &IndexRay,
+        rays: &[Option<IndexRay>],
         offset: f64,
-    ) -> [f32; 4] {
+        q8: bool,
+        persp: bool,
+        out: &mut [[f32; 4]],
+    ) {
         let g = &self.geo;
         let d = g.delta;
-        // planes k with near + (k + δ)Δ in [z0, z1]
-        let k_lo = ((r.c0 - g.near) / d - offset).ceil().max(0.0);
-        let k_hi = ((r.c1 - g.near) / d - offset)
-            .floor()
-            .min(g.planes as f64 - 1.0);
-        if k_hi < k_lo {
-            return [0.0; 4];
-        }
-        let (k_lo, k_hi) = (k_lo as usize, k_hi as usize);
-        let z_base = g.near + offset * d;
-        let a = r.a.map(|v| v as f32);
-        let b = r.b.map(|v| v as f32);
-        let mut acc = [0.0f32; 4];
-        let ratio = (d * r.len / self.reference) as f32;
-        // one step back to front, in voxel-index units
-        let du = [0, 1, 2].map(|i| -b[i] * d as f32);
-        let mut k = k_hi as isize;
-        while k >= k_lo as isize {
-            let z = (z_base + k as f64 * d) as f32;
-            let u = [a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]];
-            let (cell, frac) = f.cell(u);
-            if !f.visible(cell) {
-                // opacity 0 (and colour 0) here and over the rest of the block: the composite
-                // would not change
-                k -= 1 + self.occ.steps_in_block(u, du, cell) as isize;
-                continue;
-            }
-            k -= 1;
-            let v = f.interpolate(cell, frac);
-            let s = if PERSP {
-                let e = f.lut(v);
-                let al = 1.0 - (-e[3] * ratio).exp();
-                [e[0] * al, e[1] * al, e[2] * al, al]
-            } else {
-                f.lut(v)
-            };
-            let t = 1.0 - s[3];
-            for c in 0..4 {
-                acc[c] = s[c] + t * acc[c];
-            }
-            if Q8 {
-                acc = acc.map(q8);
+        let mut p = Lanes::<L>::default();
+        let mut ratio = [0f32; L];
+        for (l, r) in rays.iter().enumerate().take(L) {
+            let Some(r) = r else { continue };
+            // planes k with near + (k + δ)Δ in [z0, z1]
+            let k_lo = ((r.c0 - g.near) / d - offset).ceil().max(0.0);
+            let k_hi = ((r.c1 - g.near) / d - offset)
+                .floor()
+                .min(g.planes as f64 - 1.0);
+            if k_hi >= k_lo {
+                // one step back to front, in voxel-index units
+                p.start(l, r, k_hi, k_lo, g.near + offset * d, d, -(d as f32));
+                ratio[l] = (d * r.len / self.reference) as f32;
             }
         }
-        acc
+        let mut acc = [[0.0f32; L]; 4];
+        while p.any() {
+            let (u, c, t) = p.sample(f);
+            let vis = f.visible(&c);
+            let v = f.interpolate(&c, &t);
+            let mut s = f.lut(&v);
+            if persp {
+                for l in 0..L {
+                    let al = 1.0 - (-s[3][l] * ratio[l]).exp();
+                    for ch in 0..3 {
+                        s[ch][l] *= al;
+                    }
+                    s[3][l] = al;
+                }
+            }
+            for l in 0..L {
+                let live = p.active[l] && vis[l];
+                let t = 1.0 - s[3][l];
+                for ch in 0..4 {
+                    let n = s[ch][l] + t * acc[ch][l];
+                    let n = if q8 { q8_round(n) } else { n };
+                    acc[ch][l] = if live { n } else { acc[ch][l] };
+                }
+            }
+            p.advance(&u, &c, &vis, -1.0);
+        }
+        for (l, o) in out.iter_mut().enumerate().take(L) {
+            *o = [acc[0][l], acc[1][l], acc[2][l], acc[3][l]];
+        }
     }
 
-    /// Runs `render` with the ray function of this slicer's modes.
-    fn dispatch<T>(
-        &self,
-        render: impl FnOnce(&(dyn Fn(&IndexRay, f64) -> [f32; 4] + Sync)) -> T,
-    ) -> T {
+    /// Runs `render` with the packet function of this slicer's modes and SIMD path.
+    fn dispatch<T>(&self, render: impl FnOnce(&PacketFn<'_>) -> T) -> T {
         let f = self.fetch();
         let q8 = self.compositing == Compositing::Bits8;
-        let wide = simd::avx2();
-        macro_rules! go {
-            ($q:literal, $p:literal) => {
-                if wide {
-                    // SAFETY: the CPU has AVX2 (checked by `simd::avx2`).
-                    render(&|r, o| unsafe { simd::slice_avx2::<$q, $p>(self, &f, r, o) })
-                } else {
-                    render(&|r, o| self.composite::<$q, $p>(&f, r, o))
+        let persp = self.lut.is_empty();
+        let path = self.path;
+        render(&|rays, o, out| {
+            crate::wide_dispatch!(
+                path,
+                (
+                    s: &Slicer<'_> = self,
+                    f: &Fetch<'_> = &f,
+                    rays: &[Option<IndexRay>] = rays,
+                    o: f64 = o,
+                    q8: bool = q8,
+                    persp: bool = persp,
+                    out: &mut [[f32; 4]] = out,
+                ) -> () {
+                    s.composite::<LANES>(f, rays, o, q8, persp, out)
                 }
-            };
-        }
-        match (q8, self.lut.is_empty()) {
-            (false, false) => go!(false, false),
-            (true, false) => go!(true, false),
-            (false, true) => go!(false, true),
-            (true, true) => go!(true, true),
-        }
+            )
+        })
+    }
+
+    /// The same renderer on another SIMD path (which must be available on this CPU; tests
+    /// compare the paths).
+    #[cfg(test)]
+    pub(crate) fn with_path(mut self, path: SimdPath) -> Self {
+        self.path = path;
+        self
     }
 }
 

@@ -1,0 +1,125 @@
+//! Packets of neighbouring rays: the per-lane state of the ray loops, which step each lane
+//! through the samples (and the skips over empty blocks) of its own ray, so that L rays cost
+//! one pass of L-lane operations per sample.
+use super::fetch::Fetch;
+use super::geometry::IndexRay;
+use super::occupancy::Occupancy;
+
+/// Rays per packet: sixteen f32 lanes fill one AVX-512 register (two AVX2 ones).
+pub(super) const LANES: usize = 16;
+
+/// A renderer's packet function: colours of up to [`LANES`] rays (`None`: misses the box)
+/// with one depth offset.
+pub(super) type PacketFn<'a> = dyn Fn(&[Option<IndexRay>], f64, &mut [[f32; 4]]) + Sync + 'a;
+
+/// The state of a packet's lanes: lane l takes its samples k = first, first ± 1, … up to
+/// `end`, at depth z0 + k·dz along index(z) = a + z·b, each in f64 then rounded to f32 as a
+/// ray alone does.
+pub(super) struct Lanes<const L: usize> {
+    /// Lanes that still have samples to take.
+    pub(super) active: [bool; L],
+    k: [f64; L],
+    end: [f64; L],
+    z0: [f64; L],
+    dz: [f64; L],
+    a: [[f32; L]; 3],
+    b: [[f32; L]; 3],
+    /// One step in voxel-index units (the direction the samples are taken in).
+    du: [[f32; L]; 3],
+}
+
+impl<const L: usize> Default for Lanes<L> {
+    fn default() -> Self {
+        Lanes {
+            active: [false; L],
+            k: [0.0; L],
+            end: [0.0; L],
+            z0: [0.0; L],
+            dz: [0.0; L],
+            a: [[0.0; L]; 3],
+            b: [[0.0; L]; 3],
+            du: [[0.0; L]; 3],
+        }
+    }
+}
+
+impl<const L: usize> Lanes<L> {
+    /// Starts lane `l` on ray `r`: samples `first` to `end` (whole numbers) at depths
+    /// z0 + k·dz, one step being `step` depth units (negative: back to front).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn start(
+        &mut self,
+        l: usize,
+        r: &IndexRay,
+        first: f64,
+        end: f64,
+        z0: f64,
+        dz: f64,
+        step: f32,
+    ) {
+        self.active[l] = true;
+        self.k[l] = first;
+        self.end[l] = end;
+        self.z0[l] = z0;
+        self.dz[l] = dz;
+        for i in 0..3 {
+            self.a[i][l] = r.a[i] as f32;
+            self.b[i][l] = r.b[i] as f32;
+            self.du[i][l] = self.b[i][l] * step;
+        }
+    }
+
+    /// Whether any lane has samples left.
+    #[inline(always)]
+    pub(super) fn any(&self) -> bool {
+        self.active.iter().fold(false, |a, &b| a | b)
+    }
+
+    /// The current sample of every lane: its voxel-index position, cell and fractions.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    pub(super) fn sample(&self, f: &Fetch<'_>) -> ([[f32; L]; 3], [[u32; L]; 3], [[f32; L]; 3]) {
+        let mut z = [0f32; L];
+        for l in 0..L {
+            z[l] = (self.z0[l] + self.k[l] * self.dz[l]) as f32;
+        }
+        let mut u = [[0f32; L]; 3];
+        for i in 0..3 {
+            for l in 0..L {
+                u[i][l] = self.a[i][l] + z[l] * self.b[i][l];
+            }
+        }
+        let (c, t) = f.cells(&u);
+        (u, c, t)
+    }
+
+    /// Moves every lane on by one sample, or past the rest of its block where the block is
+    /// not visible (`vis` false), in direction `dir` (1: k grows, −1: k falls), and stops
+    /// the lanes that passed their last sample.
+    #[inline(always)]
+    pub(super) fn advance(
+        &mut self,
+        u: &[[f32; L]; 3],
+        c: &[[u32; L]; 3],
+        vis: &[bool; L],
+        dir: f64,
+    ) {
+        let skip = (0..L).fold(false, |s, l| s | (self.active[l] & !vis[l]));
+        let steps = if skip {
+            Occupancy::steps_in_block(u, &self.du, c)
+        } else {
+            [0.0; L]
+        };
+        for l in 0..L {
+            let n = if vis[l] { 1.0 } else { 1.0 + steps[l] as f64 };
+            self.k[l] += dir * n;
+            let left = if dir > 0.0 {
+                self.k[l] <= self.end[l]
+            } else {
+                self.k[l] >= self.end[l]
+            };
+            self.active[l] &= left;
+        }
+    }
+}
