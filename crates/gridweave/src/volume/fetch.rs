@@ -18,7 +18,7 @@ pub(super) struct Fetch<'a> {
     hi: [f32; 3],
     /// n − 2 per axis (the largest cell).
     last: [usize; 3],
-    visible: &'a [bool],
+    visible: &'a [u32],
     bx: usize,
     by: usize,
     lut: &'a [[f32; 4]; LUT_SIZE],
@@ -50,39 +50,49 @@ impl<'a> Fetch<'a> {
         }
     }
 
-    /// [`VolumeView::cell`] in every lane: the trilinear cells of `u` (clamped into the box)
-    /// and the fractions inside them.
+    /// [`VolumeView::cell`] in every lane along axis `a`: the cell coordinates of `u`
+    /// (clamped into the box) and the fractions inside the cells.
     #[inline(always)]
-    pub(super) fn cells<const L: usize>(&self, u: &[[f32; L]; 3]) -> ([[u32; L]; 3], [[f32; L]; 3]) {
-        let mut c = [[0u32; L]; 3];
-        let mut t = [[0f32; L]; 3];
-        for a in 0..3 {
-            let (hi, last) = (self.hi[a], self.last[a] as i32);
-            for l in 0..L {
-                let f = if u[a][l] > 0.0 { u[a][l] } else { 0.0 };
-                let f = if f < hi { f } else { hi };
-                // SAFETY: f is finite and in [0, n − 1] with n ≤ 2^31, so its truncation fits
-                // an i32.
-                let i = unsafe { f.to_int_unchecked::<i32>() }.min(last);
-                c[a][l] = i as u32;
-                t[a][l] = f - i as f32;
-            }
+    pub(super) fn cell_axis<const L: usize>(&self, a: usize, u: &[f32; L]) -> ([u32; L], [f32; L]) {
+        let (hi, last) = (self.hi[a], self.last[a] as i32);
+        let mut c = [0u32; L];
+        let mut t = [0f32; L];
+        for l in 0..L {
+            let f = if u[l] > 0.0 { u[l] } else { 0.0 };
+            let f = if f < hi { f } else { hi };
+            // SAFETY: f is finite and in [0, n − 1] with n ≤ 2^31, so its truncation fits
+            // an i32.
+            let i = unsafe { f.to_int_unchecked::<i32>() }.min(last);
+            c[l] = i as u32;
+            t[l] = f - i as f32;
         }
         (c, t)
     }
 
-    /// [`Occupancy::visible_cell`] of cells from [`Fetch::cells`].
+    /// [`VolumeView::cell`] in every lane: the cells of `u` (clamped into the box) and the
+    /// fractions inside them.
     #[inline(always)]
-    pub(super) fn visible<const L: usize>(&self, c: &[[u32; L]; 3]) -> [bool; L] {
+    #[allow(clippy::type_complexity)]
+    pub(super) fn cells<const L: usize>(&self, u: &[[f32; L]; 3]) -> ([[u32; L]; 3], [[f32; L]; 3]) {
+        // one lane loop per axis (an axis loop around them would be vectorised the wrong way)
+        let (c0, t0) = self.cell_axis(0, &u[0]);
+        let (c1, t1) = self.cell_axis(1, &u[1]);
+        let (c2, t2) = self.cell_axis(2, &u[2]);
+        ([c0, c1, c2], [t0, t1, t2])
+    }
+
+    /// [`Occupancy::visible_cell`] of cells from [`Fetch::cells`], as lane masks.
+    #[inline(always)]
+    pub(super) fn visible<const L: usize>(&self, c: &[[u32; L]; 3]) -> [u32; L] {
         let (bx, by) = (self.bx as u32, self.by as u32);
-        let mut v = [false; L];
+        let mut v = [0u32; L];
         for l in 0..L {
-            let i = (((c[2][l] >> 3) * by + (c[1][l] >> 3)) * bx + (c[0][l] >> 3)) as usize;
-            debug_assert!(i < self.visible.len());
+            let i = ((c[2][l] >> 3) * by + (c[1][l] >> 3)) * bx + (c[0][l] >> 3);
+            debug_assert!((i as usize) < self.visible.len());
             // SAFETY: c[a] ≤ n_a − 2 (see `cells`), so c[a] >> 3 < ⌈(n_a − 1)/8⌉, the block
             // count of the axis; the occupancy has that block grid (asserted in `new`), so
-            // i < len (and the block count, below 2^31, fits the u32 arithmetic).
-            v[l] = unsafe { *self.visible.get_unchecked(i) };
+            // i < len (below 2^31: the u32 arithmetic is exact and the index fits an i32).
+            v[l] = unsafe { *self.visible.get_unchecked(i as i32 as usize) };
         }
         v
     }
@@ -96,52 +106,64 @@ impl<'a> Fetch<'a> {
         t: &[[f32; L]; 3],
     ) -> [f32; L] {
         let (nx, nxy) = (self.nx as u32, self.nxy as u32);
-        let mut corner = [[0f32; L]; 8];
+        let mut b = [0u32; L];
         for l in 0..L {
             // at most nxy·nz − 1 < 2^31 (see below): exact in u32
-            let b = (c[2][l] * nxy + c[1][l] * nx + c[0][l]) as usize;
-            let (nx, nxy) = (nx as usize, nxy as usize);
-            debug_assert!(b + nxy + nx + 1 < self.data.len());
-            // SAFETY: `cells` keeps c[a] ≤ n_a − 2 on every axis and the view holds nx·ny·nz
-            // values (asserted in `new`), so every corner index, at most b + nxy + nx + 1, is
-            // in bounds.
-            let at = |i: usize| unsafe { *self.data.get_unchecked(i) };
-            corner[0][l] = at(b);
-            corner[1][l] = at(b + 1);
-            corner[2][l] = at(b + nx);
-            corner[3][l] = at(b + nx + 1);
-            corner[4][l] = at(b + nxy);
-            corner[5][l] = at(b + nxy + 1);
-            corner[6][l] = at(b + nxy + nx);
-            corner[7][l] = at(b + nxy + nx + 1);
+            b[l] = c[2][l] * nxy + c[1][l] * nx + c[0][l];
         }
+        let at = |d: u32| -> [f32; L] {
+            let mut v = [0f32; L];
+            for l in 0..L {
+                // (through i32: below 2^31, so 32-bit gather indices do)
+                let i = (b[l] + d) as i32 as usize;
+                debug_assert!(i < self.data.len());
+                // SAFETY: `cells` keeps c[a] ≤ n_a − 2 on every axis and the view holds
+                // nx·ny·nz values (asserted in `new`), so every corner index, at most
+                // b + nxy + nx + 1, is in bounds.
+                v[l] = unsafe { *self.data.get_unchecked(i) };
+            }
+            v
+        };
+        let lerp = |p: &[f32; L], q: &[f32; L], t: &[f32; L]| -> [f32; L] {
+            let mut v = [0f32; L];
+            for l in 0..L {
+                v[l] = p[l] + t[l] * (q[l] - p[l]);
+            }
+            v
+        };
         let [tx, ty, tz] = t;
-        let mut v = [0f32; L];
-        for l in 0..L {
-            let k = |i: usize| corner[i][l];
-            let c00 = k(0) + tx[l] * (k(1) - k(0));
-            let c10 = k(2) + tx[l] * (k(3) - k(2));
-            let c01 = k(4) + tx[l] * (k(5) - k(4));
-            let c11 = k(6) + tx[l] * (k(7) - k(6));
-            let c0 = c00 + ty[l] * (c10 - c00);
-            let c1 = c01 + ty[l] * (c11 - c01);
-            v[l] = c0 + tz[l] * (c1 - c0);
-        }
-        v
+        let c00 = lerp(&at(0), &at(1), tx);
+        let c10 = lerp(&at(nx), &at(nx + 1), tx);
+        let c01 = lerp(&at(nxy), &at(nxy + 1), tx);
+        let c11 = lerp(&at(nxy + nx), &at(nxy + nx + 1), tx);
+        let c0 = lerp(&c00, &c10, ty);
+        let c1 = lerp(&c01, &c11, ty);
+        lerp(&c0, &c1, tz)
     }
 
     /// The LUT entries of the values `v`, one array per channel.
     #[inline(always)]
     pub(super) fn lut<const L: usize>(&self, v: &[f32; L]) -> [[f32; L]; 4] {
-        let mut s = [[0f32; L]; 4];
+        let mut i = [0i32; L];
         for l in 0..L {
-            // lut_index is at most LUT_SIZE − 1 (a power of two): the mask changes nothing and
-            // lets the compiler drop the bounds check
-            let e = self.lut[lut_index(v[l]) & (LUT_SIZE - 1)];
-            for ch in 0..4 {
-                s[ch][l] = e[ch];
-            }
+            // lut_index is at most LUT_SIZE − 1 (a power of two): the mask changes nothing
+            // and lets the compiler drop the bounds check
+            i[l] = (lut_index(v[l]) & (LUT_SIZE - 1)) as i32;
         }
-        s
+        // one gather per channel from the flat table (entry i's channel ch at 4i + ch)
+        #[inline(always)]
+        fn channel<const L: usize>(flat: &[f32], i: &[i32; L], ch: i32) -> [f32; L] {
+            let mut s = [0f32; L];
+            for l in 0..L {
+                debug_assert!(((4 * i[l] + ch) as usize) < flat.len());
+                // SAFETY: i[l] < LUT_SIZE, so 4·i[l] + ch < 4·LUT_SIZE = flat.len() (and
+                // fits an i32)
+                s[l] = unsafe { *flat.get_unchecked((4 * i[l] + ch) as usize) };
+            }
+            s
+        }
+        let flat = self.lut.as_flattened();
+        let channel = |ch| channel(flat, &i, ch);
+        [channel(0), channel(1), channel(2), channel(3)]
     }
 }

@@ -1,9 +1,11 @@
 //! Packets of neighbouring rays: the per-lane state of the ray loops, which step each lane
 //! through the samples (and the skips over empty blocks) of its own ray, so that L rays cost
-//! one pass of L-lane operations per sample.
+//! one pass of L-lane operations per sample. Masks are u32 lanes (all ones or zero), so the
+//! lane loops compile to plain vector compares, ands and blends.
 use super::fetch::Fetch;
 use super::geometry::IndexRay;
 use super::occupancy::Occupancy;
+use super::options::q8 as q8_round;
 
 /// Rays per packet: sixteen f32 lanes fill one AVX-512 register (two AVX2 ones).
 pub(super) const LANES: usize = 16;
@@ -16,8 +18,8 @@ pub(super) type PacketFn<'a> = dyn Fn(&[Option<IndexRay>], f64, &mut [[f32; 4]])
 /// `end`, at depth z0 + k·dz along index(z) = a + z·b, each in f64 then rounded to f32 as a
 /// ray alone does.
 pub(super) struct Lanes<const L: usize> {
-    /// Lanes that still have samples to take.
-    pub(super) active: [bool; L],
+    /// Lanes that still have samples to take (mask).
+    pub(super) active: [u32; L],
     k: [f64; L],
     end: [f64; L],
     z0: [f64; L],
@@ -31,7 +33,7 @@ pub(super) struct Lanes<const L: usize> {
 impl<const L: usize> Default for Lanes<L> {
     fn default() -> Self {
         Lanes {
-            active: [false; L],
+            active: [0; L],
             k: [0.0; L],
             end: [0.0; L],
             z0: [0.0; L],
@@ -40,6 +42,82 @@ impl<const L: usize> Default for Lanes<L> {
             b: [[0.0; L]; 3],
             du: [[0.0; L]; 3],
         }
+    }
+}
+
+/// The mask of a condition.
+#[inline(always)]
+pub(super) fn mask(c: bool) -> u32 {
+    if c {
+        u32::MAX
+    } else {
+        0
+    }
+}
+
+/// Whether any lane of `m` is set.
+#[inline(always)]
+pub(super) fn any<const L: usize>(m: &[u32; L]) -> bool {
+    m.iter().fold(0, |a, &b| a | b) != 0
+}
+
+/// Lane-wise `if m { new } else { old }` into `old` (bitwise, so values pass unchanged).
+#[inline(always)]
+fn select<const L: usize>(m: &[u32; L], new: &[f32; L], old: &mut [f32; L]) {
+    for l in 0..L {
+        old[l] = f32::from_bits((new[l].to_bits() & m[l]) | (old[l].to_bits() & !m[l]));
+    }
+}
+
+/// One channel of front-to-back compositing in the `live` lanes: acc + t·s with t the
+/// transparency left, rounded to 8 bits when `q8`.
+#[inline(always)]
+pub(super) fn under<const L: usize>(
+    live: &[u32; L],
+    t: &[f32; L],
+    s: &[f32; L],
+    q8: bool,
+    acc: &mut [f32; L],
+) {
+    let mut n = [0f32; L];
+    for l in 0..L {
+        n[l] = acc[l] + t[l] * s[l];
+    }
+    if q8 {
+        for v in &mut n {
+            *v = q8_round(*v);
+        }
+    }
+    select(live, &n, acc);
+}
+
+/// One channel of back-to-front compositing in the `live` lanes: s + t·acc with t the
+/// sample's transparency, rounded to 8 bits when `q8`.
+#[inline(always)]
+pub(super) fn over<const L: usize>(
+    live: &[u32; L],
+    t: &[f32; L],
+    s: &[f32; L],
+    q8: bool,
+    acc: &mut [f32; L],
+) {
+    let mut n = [0f32; L];
+    for l in 0..L {
+        n[l] = s[l] + t[l] * acc[l];
+    }
+    if q8 {
+        for v in &mut n {
+            *v = q8_round(*v);
+        }
+    }
+    select(live, &n, acc);
+}
+
+/// Lane-wise `ch · by`.
+#[inline(always)]
+pub(super) fn scale<const L: usize>(ch: &mut [f32; L], by: &[f32; L]) {
+    for l in 0..L {
+        ch[l] *= by[l];
     }
 }
 
@@ -58,7 +136,7 @@ impl<const L: usize> Lanes<L> {
         dz: f64,
         step: f32,
     ) {
-        self.active[l] = true;
+        self.active[l] = u32::MAX;
         self.k[l] = first;
         self.end[l] = end;
         self.z0[l] = z0;
@@ -73,7 +151,7 @@ impl<const L: usize> Lanes<L> {
     /// Whether any lane has samples left.
     #[inline(always)]
     pub(super) fn any(&self) -> bool {
-        self.active.iter().fold(false, |a, &b| a | b)
+        any(&self.active)
     }
 
     /// The current sample of every lane: its voxel-index position, cell and fractions.
@@ -84,42 +162,48 @@ impl<const L: usize> Lanes<L> {
         for l in 0..L {
             z[l] = (self.z0[l] + self.k[l] * self.dz[l]) as f32;
         }
-        let mut u = [[0f32; L]; 3];
-        for i in 0..3 {
+        // one lane loop per axis (an axis loop around them would be vectorised the wrong way)
+        let axis = |i: usize| -> [f32; L] {
+            let mut u = [0f32; L];
             for l in 0..L {
-                u[i][l] = self.a[i][l] + z[l] * self.b[i][l];
+                u[l] = self.a[i][l] + z[l] * self.b[i][l];
             }
-        }
+            u
+        };
+        let u = [axis(0), axis(1), axis(2)];
         let (c, t) = f.cells(&u);
         (u, c, t)
     }
 
     /// Moves every lane on by one sample, or past the rest of its block where the block is
-    /// not visible (`vis` false), in direction `dir` (1: k grows, −1: k falls), and stops
+    /// not visible (`vis` clear), in direction `dir` (1: k grows, −1: k falls), and stops
     /// the lanes that passed their last sample.
     #[inline(always)]
     pub(super) fn advance(
         &mut self,
         u: &[[f32; L]; 3],
         c: &[[u32; L]; 3],
-        vis: &[bool; L],
+        vis: &[u32; L],
         dir: f64,
     ) {
-        let skip = (0..L).fold(false, |s, l| s | (self.active[l] & !vis[l]));
-        let steps = if skip {
+        let mut skip = [0u32; L];
+        for l in 0..L {
+            skip[l] = self.active[l] & !vis[l];
+        }
+        let steps = if any(&skip) {
             Occupancy::steps_in_block(u, &self.du, c)
         } else {
             [0.0; L]
         };
         for l in 0..L {
-            let n = if vis[l] { 1.0 } else { 1.0 + steps[l] as f64 };
+            let n = if vis[l] != 0 { 1.0 } else { 1.0 + steps[l] as f64 };
             self.k[l] += dir * n;
             let left = if dir > 0.0 {
                 self.k[l] <= self.end[l]
             } else {
                 self.k[l] >= self.end[l]
             };
-            self.active[l] &= left;
+            self.active[l] &= mask(left);
         }
     }
 }

@@ -119,7 +119,11 @@ impl BlockRanges {
             .iter()
             .map(|&(lo, hi)| {
                 let (a, b) = (lut_index(lo), lut_index(hi));
-                prefix[b + 1] > prefix[a]
+                if prefix[b + 1] > prefix[a] {
+                    u32::MAX
+                } else {
+                    0
+                }
             })
             .collect();
         Occupancy {
@@ -133,7 +137,8 @@ impl BlockRanges {
 #[derive(Clone, Debug)]
 pub(crate) struct Occupancy {
     blocks: [usize; 3],
-    visible: Vec<bool>,
+    /// All ones for a block that can be visible, zero otherwise: a lane mask as it is.
+    visible: Vec<u32>,
 }
 
 impl Occupancy {
@@ -146,7 +151,7 @@ impl Occupancy {
     #[cfg(test)]
     pub(crate) fn visible_cell(&self, c: [usize; 3]) -> bool {
         let b = [c[0] >> SHIFT, c[1] >> SHIFT, c[2] >> SHIFT];
-        self.visible[(b[2] * self.blocks[1] + b[1]) * self.blocks[0] + b[0]]
+        self.visible[(b[2] * self.blocks[1] + b[1]) * self.blocks[0] + b[0]] != 0
     }
     /// How many further steps `du` from `u` (in cell `c`) surely stay in the same block (with
     /// a margin of 1/1000 voxel against rounding), so an empty block is crossed in one go; in
@@ -158,36 +163,41 @@ impl Occupancy {
         c: &[[u32; L]; 3],
     ) -> [f32; L] {
         const MARGIN: f32 = 1e-3;
-        let mut t = [f32::INFINITY; L];
-        for a in 0..3 {
+        let axis = |a: usize| -> [f32; L] {
+            let mut t = [0f32; L];
             for l in 0..L {
                 let lo = ((c[a][l] >> SHIFT) << SHIFT) as f32;
                 let d = du[a][l];
-                let ta = if d > 0.0 {
+                t[l] = if d > 0.0 {
                     (lo + BLOCK as f32 - MARGIN - u[a][l]) / d
                 } else if d < 0.0 {
                     (u[a][l] - lo - MARGIN) / -d
                 } else {
                     f32::INFINITY
                 };
-                t[l] = t[l].min(ta);
             }
-        }
-        t.map(|t| {
-            if t >= 1.0 {
+            t
+        };
+        let (tx, ty, tz) = (axis(0), axis(1), axis(2));
+        let mut n = [0f32; L];
+        for l in 0..L {
+            let t = f32::INFINITY.min(tx[l]).min(ty[l]).min(tz[l]);
+            n[l] = if t >= 1.0 {
                 // SAFETY: t.min(1e9) is in [1, 10^9]: its truncation fits an i32.
                 unsafe { t.min(1e9).to_int_unchecked::<i32>() as f32 }
             } else {
                 0.0
-            }
-        })
+            };
+        }
+        n
     }
+
     /// The index-space box around every block that can be visible (`None`: nothing is).
     pub(crate) fn visible_box(&self, dims: [usize; 3]) -> Option<([f64; 3], [f64; 3])> {
         let [bx, by, _] = self.blocks;
         let mut lo = [usize::MAX; 3];
         let mut hi = [0usize; 3];
-        for (i, _) in self.visible.iter().enumerate().filter(|(_, v)| **v) {
+        for (i, _) in self.visible.iter().enumerate().filter(|(_, v)| **v != 0) {
             let b = [i % bx, (i / bx) % by, i / (bx * by)];
             for a in 0..3 {
                 lo[a] = lo[a].min(b[a] * BLOCK);
@@ -198,12 +208,12 @@ impl Occupancy {
     }
     /// The block grid (x, y, z counts) and the visibility of each block, x fastest: what the
     /// renderers' inner loops index directly.
-    pub(crate) fn parts(&self) -> ([usize; 3], &[bool]) {
+    pub(crate) fn parts(&self) -> ([usize; 3], &[u32]) {
         (self.blocks, &self.visible)
     }
     /// Fraction of blocks that can be visible.
     #[cfg(test)]
     pub(crate) fn fraction(&self) -> f64 {
-        self.visible.iter().filter(|v| **v).count() as f64 / self.visible.len() as f64
+        self.visible.iter().filter(|v| **v != 0).count() as f64 / self.visible.len() as f64
     }
 }

@@ -5,8 +5,8 @@ use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
 use super::occupancy::{BlockRanges, Occupancy};
-use super::options::{q8 as q8_round, Compositing};
-use super::lanes::{Lanes, PacketFn, LANES};
+use super::options::Compositing;
+use super::lanes::{mask, under, Lanes, PacketFn, LANES};
 use super::tf::TransferFunction;
 use super::VolumeView;
 use crate::error::{invalid, Result};
@@ -119,18 +119,20 @@ impl<'a> RayMarcher<'a> {
             let vis = f.visible(&c);
             let v = f.interpolate(&c, &t);
             let s = f.lut(&v);
+            let mut live = [0u32; L];
+            let mut t = [0f32; L];
             for l in 0..L {
-                let live = p.active[l] && vis[l];
-                let t = 1.0 - acc[3][l];
-                for ch in 0..4 {
-                    let n = acc[ch][l] + t * s[ch][l];
-                    let n = if q8 { q8_round(n) } else { n };
-                    acc[ch][l] = if live { n } else { acc[ch][l] };
-                }
+                live[l] = p.active[l] & vis[l];
+                t[l] = 1.0 - acc[3][l];
             }
+            let [a0, a1, a2, a3] = &mut acc;
+            under(&live, &t, &s[0], q8, a0);
+            under(&live, &t, &s[1], q8, a1);
+            under(&live, &t, &s[2], q8, a2);
+            under(&live, &t, &s[3], q8, a3);
             p.advance(&u, &c, &vis, 1.0);
             for l in 0..L {
-                p.active[l] &= acc[3][l] < self.stop;
+                p.active[l] &= mask(acc[3][l] < self.stop);
             }
         }
         for (l, o) in out.iter_mut().enumerate().take(L) {

@@ -4,8 +4,8 @@ use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
 use super::occupancy::{BlockRanges, Occupancy};
-use super::options::{q8 as q8_round, Compositing};
-use super::lanes::{Lanes, PacketFn, LANES};
+use super::options::Compositing;
+use super::lanes::{over, scale, Lanes, PacketFn, LANES};
 use super::tf::TransferFunction;
 use super::VolumeView;
 use crate::error::Result;
@@ -133,23 +133,27 @@ impl<'a> Slicer<'a> {
             let v = f.interpolate(&c, &t);
             let mut s = f.lut(&v);
             if persp {
+                let mut al = [0f32; L];
                 for l in 0..L {
-                    let al = 1.0 - (-s[3][l] * ratio[l]).exp();
-                    for ch in 0..3 {
-                        s[ch][l] *= al;
-                    }
-                    s[3][l] = al;
+                    al[l] = 1.0 - (-s[3][l] * ratio[l]).exp();
                 }
+                let [r, g, b, a] = &mut s;
+                scale(r, &al);
+                scale(g, &al);
+                scale(b, &al);
+                *a = al;
             }
+            let mut live = [0u32; L];
+            let mut t = [0f32; L];
             for l in 0..L {
-                let live = p.active[l] && vis[l];
-                let t = 1.0 - s[3][l];
-                for ch in 0..4 {
-                    let n = s[ch][l] + t * acc[ch][l];
-                    let n = if q8 { q8_round(n) } else { n };
-                    acc[ch][l] = if live { n } else { acc[ch][l] };
-                }
+                live[l] = p.active[l] & vis[l];
+                t[l] = 1.0 - s[3][l];
             }
+            let [a0, a1, a2, a3] = &mut acc;
+            over(&live, &t, &s[0], q8, a0);
+            over(&live, &t, &s[1], q8, a1);
+            over(&live, &t, &s[2], q8, a2);
+            over(&live, &t, &s[3], q8, a3);
             p.advance(&u, &c, &vis, -1.0);
         }
         for (l, o) in out.iter_mut().enumerate().take(L) {
