@@ -4,8 +4,12 @@
    from :data:`gridweave.bench.DATA`, else the synthetic phantom when that is absent, and the
    interleaving overhead in equivalent planes: (t_interleaved(P) - t_plain(P)) / (seconds per
    plane), seconds per plane from a least-squares line through the plain timings.
-2. Against VTK's vtkFixedPointVolumeRayCastMapper (pip ``vtk``, a benchmark-only dependency) on
-   the same volume, image size and samples per ray (VTK's sample distance = our plane spacing).
+2. Against VTK's vtkFixedPointVolumeRayCastMapper (pip ``vtk``, a development dependency) on
+   the same volume, image size, transfer function (no shading) and samples per ray (VTK's sample
+   distance = our plane spacing), with as many threads as gridweave's (one per core), VTK and
+   gridweave alternating in every round. Each time is also given per nominal sample (W x H x P),
+   beside the floor of the machine: writing the final float32 RGBA image once at the measured
+   memory write bandwidth. The SIMD path of the kernels is in the machine record and the rows.
 3. Peak resident memory of a 512 x 512 render of a 256^3 volume, in a fresh process, against 4x
    the volume's size as float32.
 """
@@ -22,8 +26,10 @@ from typing import Any
 
 import numpy as np
 
+from gridweave import _native
 from gridweave import volume as gv
 from gridweave.bench import DATA, best_times
+from gridweave.bench.raster import write_bandwidth
 
 
 def _subject(volume: str | os.PathLike[str] | None) -> tuple[gv.Volume, dict[str, Any]]:
@@ -52,6 +58,11 @@ def planes_bench(vol: gv.Volume, cam: dict[str, Any], quick: bool) -> dict[str, 
     return {"volume": vol.name, "size": list(size), "seconds_per_plane": float(slope),
             "fixed_seconds": float(intercept), "rows": rows,
             "mean_overhead_planes": float(np.mean([r["overhead_planes"] for r in rows]))}
+
+
+def _threads() -> int:
+    """The threads gridweave renders with: rayon's default, one per core this process may use."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def _vtk_setup(vol: gv.Volume, tf: np.ndarray, cam: dict[str, Any], size: tuple[int, int],
@@ -89,6 +100,7 @@ def _vtk_setup(vol: gv.Volume, tf: np.ndarray, cam: dict[str, Any], size: tuple[
     mapper.SetSampleDistance(depth / planes)
     mapper.SetInteractiveSampleDistance(depth / planes)
     mapper.SetImageSampleDistance(1.0)
+    mapper.SetNumberOfThreads(_threads())  # vtkMultiThreader's default is the core count too
     volume = vtk.vtkVolume()
     volume.SetMapper(mapper)
     volume.SetProperty(prop)
@@ -135,8 +147,11 @@ def vtk_bench(vol: gv.Volume, cam: dict[str, Any], quick: bool) -> dict[str, Any
     size = (256, 256) if quick else (512, 512)
     repeat = 3 if quick else 7
     tf = gv.transfer_function(vol.tf)
+    bandwidth = write_bandwidth(64 << 20 if quick else 256 << 20)
+    floor = size[0] * size[1] * 16 / bandwidth  # the float32 RGBA image, written once
+    simd = _native.build_info().get("simd")
     rows = []
-    for p in ((60,) if quick else (60, 240)):
+    for p in ((60,) if quick else (60, 120, 240)):
         vtk_render, vtk_grab, vtk_close = _vtk_setup(vol, tf, cam, size, p)
         methods = ("raymarch", "slices", "interleaved")
         fs = {m: (lambda p=p, m=m: gv.render_volume(vol, planes=p, method=m, tile=2, size=size, **cam))
@@ -144,15 +159,20 @@ def vtk_bench(vol: gv.Volume, cam: dict[str, Any], quick: bool) -> dict[str, Any
         b = {k: v.seconds for k, v in best_times({"vtk": vtk_render, **fs}, repeat).items()}
         tv, vimg = b["vtk"], vtk_grab()
         vtk_close()
-        row: dict[str, Any] = {"samples_per_ray": p, "vtk_s": tv}
+        nominal = size[0] * size[1] * p
+        row: dict[str, Any] = {"samples_per_ray": p, "simd_path": simd, "threads": _threads(), "vtk_s": tv,
+                               "vtk_ns_per_sample": tv / nominal * 1e9}
         for m in methods:
             row[f"{m}_s"] = b[m]
-            row[f"vtk_over_{m}"] = tv / b[m]
+            row[f"{m}_ns_per_sample"] = b[m] / nominal * 1e9
+            row[f"{m}_over_vtk"] = b[m] / tv
+        row["floor_s"] = floor
         # VTK's 8-bit framebuffer holds the composited colours as they are (no sRGB step)
         img = gv.render_volume(vol, planes=p, method="raymarch", tile=1, size=size, **cam)
         row["image_rmse_vs_vtk"] = float(np.sqrt(np.mean((np.clip(img[..., :3], 0, 1) - vimg) ** 2)))
         rows.append(row)
-    return {"volume": vol.name, "size": list(size), "rows": rows}
+    return {"volume": vol.name, "size": list(size), "simd_path": simd, "threads": _threads(),
+            "write_bandwidth_GBps": bandwidth / 1e9, "floor_seconds": floor, "rows": rows}
 
 
 _RSS_CHILD = r"""

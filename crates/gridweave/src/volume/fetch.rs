@@ -73,7 +73,10 @@ impl<'a> Fetch<'a> {
     /// fractions inside them.
     #[inline(always)]
     #[allow(clippy::type_complexity)]
-    pub(super) fn cells<const L: usize>(&self, u: &[[f32; L]; 3]) -> ([[u32; L]; 3], [[f32; L]; 3]) {
+    pub(super) fn cells<const L: usize>(
+        &self,
+        u: &[[f32; L]; 3],
+    ) -> ([[u32; L]; 3], [[f32; L]; 3]) {
         // one lane loop per axis (an axis loop around them would be vectorised the wrong way)
         let (c0, t0) = self.cell_axis(0, &u[0]);
         let (c1, t1) = self.cell_axis(1, &u[1]);

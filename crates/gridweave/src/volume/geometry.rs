@@ -2,8 +2,8 @@
 //! coordinates, clipped to the volume's box and to its visible blocks, the depth range of the
 //! planes, and the loops over a grid's or the pixel classes' rays.
 use super::camera::{Camera, Projection, Ray};
-use super::lanes::{PacketFn, LANES};
 use super::classes::ClassLayout;
+use super::lanes::{PacketFn, LANES};
 use super::VolumeView;
 use crate::error::{invalid, Result};
 use crate::layout::Grid;
@@ -173,12 +173,7 @@ impl<'a> Geometry<'a> {
     }
 
     /// Renders each sample of the grid with `f(ray, depth offset) -> rgba`, rows in parallel.
-    pub(super) fn for_grid(
-        &self,
-        grid: &Grid,
-        out: &mut [f32],
-        f: &PacketFn<'_>,
-    ) -> Result<()> {
+    pub(super) fn for_grid(&self, grid: &Grid, out: &mut [f32], f: &PacketFn<'_>) -> Result<()> {
         if out.len() != grid.len() * 4 {
             return Err(invalid(format!(
                 "grid {} needs {} values, got {}",

@@ -196,7 +196,11 @@ impl<const L: usize> Lanes<L> {
             [0.0; L]
         };
         for l in 0..L {
-            let n = if vis[l] != 0 { 1.0 } else { 1.0 + steps[l] as f64 };
+            let n = if vis[l] != 0 {
+                1.0
+            } else {
+                1.0 + steps[l] as f64
+            };
             self.k[l] += dir * n;
             let left = if dir > 0.0 {
                 self.k[l] <= self.end[l]

@@ -4,9 +4,9 @@ use super::camera::Camera;
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
+use super::lanes::{mask, under, Lanes, PacketFn, LANES};
 use super::occupancy::{BlockRanges, Occupancy};
 use super::options::Compositing;
-use super::lanes::{mask, under, Lanes, PacketFn, LANES};
 use super::tf::TransferFunction;
 use super::VolumeView;
 use crate::error::{invalid, Result};
@@ -18,7 +18,7 @@ use crate::wide::SimdPath;
 /// spacing for the same P), starting at the ray's entry into the box shifted by the grid's
 /// depth offset δ·Δ, composited front to back with early termination.
 pub struct RayMarcher<'a> {
-    geo: Geometry<'a>,
+    pub(super) geo: Geometry<'a>,
     lut: Vec<[f32; 4]>,
     step: f64,
     stop: f32,
@@ -102,6 +102,7 @@ impl<'a> RayMarcher<'a> {
         q8: bool,
         out: &mut [[f32; 4]],
     ) {
+        debug_assert!(rays.len() <= L && out.len() == rays.len());
         let mut p = Lanes::<L>::default();
         for (l, r) in rays.iter().enumerate().take(L) {
             let Some(r) = r else { continue };
@@ -140,9 +141,14 @@ impl<'a> RayMarcher<'a> {
         }
     }
 
+    /// The per-sample reads of this marcher.
+    pub(super) fn fetch(&self) -> Fetch<'_> {
+        Fetch::new(&self.geo.vol, &self.occ, &self.lut)
+    }
+
     /// Runs `render` with the packet function of this marcher's compositing and SIMD path.
     fn dispatch<T>(&self, render: impl FnOnce(&PacketFn<'_>) -> T) -> T {
-        let f = Fetch::new(&self.geo.vol, &self.occ, &self.lut);
+        let f = self.fetch();
         let q8 = self.compositing == Compositing::Bits8;
         let path = self.path;
         render(&|rays, o, out| {

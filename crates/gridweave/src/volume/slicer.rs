@@ -3,9 +3,9 @@ use super::camera::{Camera, Projection};
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
+use super::lanes::{over, scale, Lanes, PacketFn, LANES};
 use super::occupancy::{BlockRanges, Occupancy};
 use super::options::Compositing;
-use super::lanes::{over, scale, Lanes, PacketFn, LANES};
 use super::tf::TransferFunction;
 use super::VolumeView;
 use crate::error::Result;
@@ -18,7 +18,7 @@ use crate::wide::SimdPath;
 /// interpolation, composited back to front. A grid's depth offset δ (its first extra
 /// dimension, in [0, 1)) shifts its planes to depths near + (k + δ)·Δ.
 pub struct Slicer<'a> {
-    geo: Geometry<'a>,
+    pub(super) geo: Geometry<'a>,
     /// Premultiplied LUT for the orthographic sample distance.
     lut: Vec<[f32; 4]>,
     /// (r, g, b, σ) LUT for perspective rays.
@@ -86,7 +86,8 @@ impl<'a> Slicer<'a> {
         self.geo.delta
     }
 
-    fn fetch(&self) -> Fetch<'_> {
+    /// The per-sample reads of this slicer.
+    pub(super) fn fetch(&self) -> Fetch<'_> {
         let lut = if self.lut.is_empty() {
             &self.ext
         } else {
@@ -111,6 +112,7 @@ impl<'a> Slicer<'a> {
     ) {
         let g = &self.geo;
         let d = g.delta;
+        debug_assert!(rays.len() <= L && out.len() == rays.len());
         let mut p = Lanes::<L>::default();
         let mut ratio = [0f32; L];
         for (l, r) in rays.iter().enumerate().take(L) {

@@ -430,3 +430,128 @@ fn empty_space_skipping_is_exact() {
     assert!(BlockRanges::new(&v).occupancy(|i| lut[i][3]).fraction() < 0.9);
     assert!(BlockRanges::from_ranges(v.dims(), vec![(0.0, 1.0); 3]).is_err());
 }
+
+/// Renders of every mode of both renderers (interleaved 3 × 3 tile, image rows that are no
+/// multiple of the packet width, a volume with empty blocks to skip and one without), with
+/// the renderers built by `slicer` and `marcher`.
+fn mode_images(
+    path: crate::wide::SimdPath,
+    slicer: impl Fn(&Slicer<'_>, &ClassLayout, bool, bool) -> Vec<f32>,
+    marcher: impl Fn(&RayMarcher<'_>, &ClassLayout, bool) -> Vec<f32>,
+) -> Vec<(String, Vec<f32>)> {
+    let size = [37, 29];
+    let offsets = depth_offsets(DepthOffsets::BlueNoise, 3, 1).unwrap();
+    let classes = ClassLayout::new(3, offsets, size).unwrap();
+    let mut out = Vec::new();
+    let volumes = [
+        (
+            marschner_lobb(29).unwrap(),
+            TransferFunction::preset("mlobb").unwrap(),
+        ),
+        (
+            phantom(40).unwrap(),
+            TransferFunction::preset("phantom").unwrap(),
+        ),
+    ];
+    for ((pname, projection), (vol, tf)) in [
+        ("ortho", Projection::Orthographic),
+        ("persp", Projection::Perspective { fov_deg: 40.0 }),
+    ]
+    .into_iter()
+    .flat_map(|p| volumes.iter().map(move |v| (p, v)))
+    {
+        let cam = Camera::new(
+            [0.4, -1.0, 0.3],
+            None,
+            projection,
+            size,
+            vol.view().radius(),
+        )
+        .unwrap();
+        for (cname, c) in [("float", Compositing::Float), ("bits8", Compositing::Bits8)] {
+            let q8 = c == Compositing::Bits8;
+            let s = Slicer::new(vol.view(), tf, cam.clone(), 41, c)
+                .unwrap()
+                .with_path(path);
+            let persp = projection != Projection::Orthographic;
+            out.push((
+                format!("slices {pname} {cname}"),
+                slicer(&s, &classes, q8, persp),
+            ));
+            let m = RayMarcher::new(vol.view(), tf, cam.clone(), 41, 0.9, c)
+                .unwrap()
+                .with_path(path);
+            out.push((
+                format!("raymarch {pname} {cname}"),
+                marcher(&m, &classes, q8),
+            ));
+        }
+    }
+    out
+}
+
+#[test]
+fn every_simd_path_renders_what_the_portable_path_renders() {
+    let render = |path: crate::wide::SimdPath| {
+        mode_images(
+            path,
+            |s, c, _, _| s.render_classes(c).unwrap(),
+            |m, c, _| m.render_classes(c).unwrap(),
+        )
+    };
+    let want = render(crate::wide::SimdPath::Portable);
+    assert!(want.iter().all(|(_, img)| img.iter().any(|&v| v > 0.0)));
+    for path in crate::wide::SimdPath::available() {
+        for ((name, got), (_, want)) in render(path).iter().zip(&want) {
+            let same = got
+                .iter()
+                .zip(want)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "{path}: {name}");
+        }
+    }
+}
+
+#[test]
+fn a_packet_lane_equals_its_ray_rendered_alone() {
+    use crate::watch::Watch;
+    // reference: every ray through a one-lane packet of its own
+    let path = crate::wide::SimdPath::current();
+    let alone = mode_images(
+        path,
+        |s, c, q8, persp| {
+            let f = s.fetch();
+            s.geo
+                .render_classes(c, Watch::none(), &|rays, o, out| {
+                    for (r, px) in rays.iter().zip(out.iter_mut()) {
+                        let (r, px) = (std::slice::from_ref(r), std::slice::from_mut(px));
+                        s.composite::<1>(&f, r, o, q8, persp, px);
+                    }
+                })
+                .unwrap()
+        },
+        |m, c, q8| {
+            let f = m.fetch();
+            m.geo
+                .render_classes(c, Watch::none(), &|rays, o, out| {
+                    for (r, px) in rays.iter().zip(out.iter_mut()) {
+                        let (r, px) = (std::slice::from_ref(r), std::slice::from_mut(px));
+                        m.march::<1>(&f, r, o, q8, px);
+                    }
+                })
+                .unwrap()
+        },
+    );
+    let packets = mode_images(
+        path,
+        |s, c, _, _| s.render_classes(c).unwrap(),
+        |m, c, _| m.render_classes(c).unwrap(),
+    );
+    for ((name, got), (_, want)) in packets.iter().zip(&alone) {
+        let same = got
+            .iter()
+            .zip(want)
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(same, "{name}");
+    }
+}
