@@ -4,7 +4,7 @@ use super::camera::Camera;
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
-use super::lanes::{mask, under, Lanes, PacketFn, LANES};
+use super::lanes::{any, mask, under, Lanes, PacketFn, LANES};
 use super::occupancy::{BlockRanges, Occupancy};
 use super::options::Compositing;
 use super::tf::TransferFunction;
@@ -118,19 +118,24 @@ impl<'a> RayMarcher<'a> {
         while p.any() {
             let (u, c, t) = p.sample(f);
             let vis = f.visible(&c);
-            let v = f.interpolate(&c, &t);
-            let s = f.lut(&v);
             let mut live = [0u32; L];
-            let mut t = [0f32; L];
             for l in 0..L {
                 live[l] = p.active[l] & vis[l];
-                t[l] = 1.0 - acc[3][l];
             }
-            let [a0, a1, a2, a3] = &mut acc;
-            under(&live, &t, &s[0], q8, a0);
-            under(&live, &t, &s[1], q8, a1);
-            under(&live, &t, &s[2], q8, a2);
-            under(&live, &t, &s[3], q8, a3);
+            // a packet whose lanes all cross empty blocks only skips
+            if any(&live) {
+                let v = f.interpolate(&c, &t);
+                let s = f.lut(&v);
+                let mut t = [0f32; L];
+                for l in 0..L {
+                    t[l] = 1.0 - acc[3][l];
+                }
+                let [a0, a1, a2, a3] = &mut acc;
+                under(&live, &t, &s[0], q8, a0);
+                under(&live, &t, &s[1], q8, a1);
+                under(&live, &t, &s[2], q8, a2);
+                under(&live, &t, &s[3], q8, a3);
+            }
             p.advance(&u, &c, &vis, 1.0);
             for l in 0..L {
                 p.active[l] &= mask(acc[3][l] < self.stop);

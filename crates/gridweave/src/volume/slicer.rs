@@ -3,7 +3,7 @@ use super::camera::{Camera, Projection};
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
-use super::lanes::{over, scale, Lanes, PacketFn, LANES};
+use super::lanes::{any, over, scale, Lanes, PacketFn, LANES};
 use super::occupancy::{BlockRanges, Occupancy};
 use super::options::Compositing;
 use super::tf::TransferFunction;
@@ -132,30 +132,35 @@ impl<'a> Slicer<'a> {
         while p.any() {
             let (u, c, t) = p.sample(f);
             let vis = f.visible(&c);
-            let v = f.interpolate(&c, &t);
-            let mut s = f.lut(&v);
-            if persp {
-                let mut al = [0f32; L];
-                for l in 0..L {
-                    al[l] = 1.0 - (-s[3][l] * ratio[l]).exp();
-                }
-                let [r, g, b, a] = &mut s;
-                scale(r, &al);
-                scale(g, &al);
-                scale(b, &al);
-                *a = al;
-            }
             let mut live = [0u32; L];
-            let mut t = [0f32; L];
             for l in 0..L {
                 live[l] = p.active[l] & vis[l];
-                t[l] = 1.0 - s[3][l];
             }
-            let [a0, a1, a2, a3] = &mut acc;
-            over(&live, &t, &s[0], q8, a0);
-            over(&live, &t, &s[1], q8, a1);
-            over(&live, &t, &s[2], q8, a2);
-            over(&live, &t, &s[3], q8, a3);
+            // a packet whose lanes all cross empty blocks only skips
+            if any(&live) {
+                let v = f.interpolate(&c, &t);
+                let mut s = f.lut(&v);
+                if persp {
+                    let mut al = [0f32; L];
+                    for l in 0..L {
+                        al[l] = 1.0 - (-s[3][l] * ratio[l]).exp();
+                    }
+                    let [r, g, b, a] = &mut s;
+                    scale(r, &al);
+                    scale(g, &al);
+                    scale(b, &al);
+                    *a = al;
+                }
+                let mut t = [0f32; L];
+                for l in 0..L {
+                    t[l] = 1.0 - s[3][l];
+                }
+                let [a0, a1, a2, a3] = &mut acc;
+                over(&live, &t, &s[0], q8, a0);
+                over(&live, &t, &s[1], q8, a1);
+                over(&live, &t, &s[2], q8, a2);
+                over(&live, &t, &s[3], q8, a3);
+            }
             p.advance(&u, &c, &vis, -1.0);
         }
         for (l, o) in out.iter_mut().enumerate().take(L) {
