@@ -4,7 +4,7 @@ use super::bvh::Bvh;
 use super::geometry::WorldTriangle;
 use super::scan::{self, NONE};
 use crate::layout::Grid;
-use crate::raster::{dot, snap, Pose, Projector, Scene, Setup};
+use crate::raster::{clip_plane, cross, dot, snap, sub, Pose, Projector, Scene, Setup};
 
 /// The surface a camera sample sees.
 #[derive(Clone, Copy, Debug)]
@@ -61,7 +61,13 @@ impl Primary {
     pub fn grid(&self, g: &Grid) -> Vec<u32> {
         let xf: Vec<f64> = (0..g.size[0]).map(|a| snap(g.position(a, 0)[0])).collect();
         let yf: Vec<f64> = (0..g.size[1]).map(|b| snap(g.position(0, b)[1])).collect();
-        let (ids, _) = scan::nearest(&self.setups, &xf, &yf);
+        let lattice = scan::Lattice {
+            xf: &xf,
+            yf: &yf,
+            ox: g.offset[0],
+            sx: g.spacing[0],
+        };
+        let (ids, _) = scan::nearest(&self.setups, &lattice);
         ids.into_iter()
             .map(|i| {
                 if i == NONE {
@@ -95,6 +101,49 @@ impl Primary {
             dot(crate::raster::sub(c, eye), d) / dot(d, d)
         };
         surface_at(t, tri, eye, d, s)
+    }
+
+    /// The parts of the shaded triangles of `tris` inside the camera's view of an image of
+    /// `size`: every surface point a camera sample can see lies in one of these convex
+    /// polygons (hidden ones are kept: the set only has to contain the visible points).
+    pub fn receivers(&self, tris: &[WorldTriangle], size: [usize; 2]) -> Vec<Vec<[f64; 3]>> {
+        let (w, h) = (size[0] as f64, size[1] as f64);
+        let corners = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)];
+        let rays: Vec<([f64; 3], [f64; 3])> = corners
+            .iter()
+            .filter_map(|&(x, y)| self.proj.pinhole_ray(x, y))
+            .collect();
+        let Some(&(eye, _)) = rays.first() else {
+            return Vec::new();
+        };
+        let centre = self
+            .proj
+            .pinhole_ray(0.5 * w, 0.5 * h)
+            .map_or([0.0, 0.0, 1.0], |r| r.1);
+        // the four side planes through the eye, normals pointing into the view
+        let planes: Vec<[f64; 3]> = (0..rays.len())
+            .map(|k| {
+                let n = cross(rays[k].1, rays[(k + 1) % rays.len()].1);
+                if dot(n, centre) < 0.0 {
+                    n.map(|c| -c)
+                } else {
+                    n
+                }
+            })
+            .collect();
+        tris.iter()
+            .filter(|t| t.shaded)
+            .filter_map(|t| {
+                let mut poly = t.v.to_vec();
+                for n in &planes {
+                    poly = clip_plane(&poly, |p| dot(*n, sub(*p, eye)));
+                    if poly.len() < 3 {
+                        return None;
+                    }
+                }
+                Some(poly)
+            })
+            .collect()
     }
 
     /// The camera ray through (x, y) cast against `bvh`.

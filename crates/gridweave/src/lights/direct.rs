@@ -16,18 +16,22 @@ use crate::raster::{dot, sub, RenderOptions, Scene, REFERENCE_SPP};
 use crate::watch::Watch;
 use std::f64::consts::PI;
 
-/// Smallest and largest shadow-map side of a light sample.
-const SHADOW_RES: (usize, usize) = (256, 2048);
+/// Texels of a light sample's shadow map per camera sample it shades, the same rule for
+/// every method: a texel half as wide as the spacing of the samples that read it (seen from
+/// the light), so an accumulation-buffer grid (every pixel) gets a map of 4 texels per pixel
+/// and an interleaved grid (1/m² of the pixels) a map of 1/m² of those texels.
+pub const TEXELS_PER_SAMPLE: f64 = 4.0;
+/// Fewest texels of a light sample's shadow map.
+const MIN_TEXELS: usize = 128 * 128;
 /// Near plane of shadow maps as a fraction of the scene's diagonal.
 pub(crate) const NEAR: f64 = 1e-4;
 /// Shadow rays skip this fraction of their length at both ends (the surface they leave).
 const RAY_EPS: f64 = 1e-6;
 
-/// The side of the shadow maps of an image of `size`: its longer side, within [256, 2048],
-/// the same for every method. (Maps at a grid's lower resolution would cost every tile the
-/// same texels, but lose thin occluders: their bias outweighs the sampling error.)
-pub fn shadow_res(size: [usize; 2]) -> usize {
-    size[0].max(size[1]).clamp(SHADOW_RES.0, SHADOW_RES.1)
+/// The texels of the shadow map of a light sample shaded at `samples` camera samples
+/// ([`TEXELS_PER_SAMPLE`] each, at least 64 × 64).
+pub fn shadow_texels(samples: usize) -> usize {
+    ((samples as f64 * TEXELS_PER_SAMPLE).round() as usize).max(MIN_TEXELS)
 }
 
 /// The light sample (s, t) of a grid or sample: pattern dimensions 2 and 3 (the centre of
@@ -61,6 +65,12 @@ fn shade(light: &AreaLight, y: [f64; 3], sp: &SurfacePoint, albedo: [f32; 4]) ->
     ]
 }
 
+/// Whether a triangle blocks the segment from surface point `p` to light point `y`.
+#[inline]
+fn occluded(bvh: &Bvh, p: [f64; 3], y: [f64; 3]) -> bool {
+    bvh.occluded(p, sub(y, p), RAY_EPS, 1.0 - RAY_EPS)
+}
+
 fn black(a: f32) -> [f32; 4] {
     [0.0, 0.0, 0.0, a]
 }
@@ -72,7 +82,6 @@ struct Lit<'a> {
     tris: Vec<WorldTriangle>,
     primary: Primary,
     near: f64,
-    size: [usize; 2],
 }
 
 impl<'a> Lit<'a> {
@@ -91,21 +100,28 @@ impl<'a> Lit<'a> {
             tris,
             primary: Primary::new(scene, size),
             near: NEAR * diag,
-            size,
         })
     }
 }
 
-/// Renders the grids of a lit scene: one shadow map per grid's light sample.
+/// Renders the grids of a lit scene: one shadow map per grid's light sample, fitted to the
+/// receivers the camera sees; the receivers it does not reach cast shadow rays.
 pub struct LitGridRaster<'a> {
     lit: Lit<'a>,
+    bvh: Bvh,
+    receivers: Vec<Vec<[f64; 3]>>,
 }
 
 impl<'a> LitGridRaster<'a> {
     /// A grid renderer of the lit `scene` for images of `size`.
     pub fn new(scene: &'a Scene, size: [usize; 2]) -> Result<Self> {
+        let lit = Lit::new(scene, size)?;
+        let bvh = Bvh::new(lit.tris.clone());
+        let receivers = lit.primary.receivers(&lit.tris, size);
         Ok(LitGridRaster {
-            lit: Lit::new(scene, size)?,
+            lit,
+            bvh,
+            receivers,
         })
     }
 }
@@ -128,8 +144,16 @@ impl GridRenderer for LitGridRaster<'_> {
         let y = l.light.point(s, t);
         let ids = l.primary.grid(g);
         let needs_map = ids.iter().any(|&i| i != NONE && l.tris[i as usize].shaded);
-        let map = needs_map
-            .then(|| ShadowMap::new(&l.tris, y, l.light.normal(), shadow_res(l.size), l.near));
+        let map = needs_map.then(|| {
+            ShadowMap::fitted(
+                &l.tris,
+                y,
+                l.light.normal(),
+                &self.receivers,
+                shadow_texels(g.len()),
+                l.near,
+            )
+        });
         for (k, (px, &id)) in out.chunks_exact_mut(4).zip(&ids).enumerate() {
             let c = if id == NONE {
                 l.scene.background
@@ -140,9 +164,16 @@ impl GridRenderer for LitGridRaster<'_> {
                 } else {
                     let pos = g.position(k % g.size[0], k / g.size[0]);
                     let sp = l.primary.surface(&l.tris, id, pos[0], pos[1]);
-                    match &map {
-                        Some(m) if m.visible(sp.p, sp.n) => shade(l.light, y, &sp, tri.color),
-                        _ => black(tri.color[3]),
+                    let lit = match &map {
+                        Some(m) => m
+                            .visible(sp.p, sp.n)
+                            .unwrap_or_else(|| !occluded(&self.bvh, sp.p, y)),
+                        None => false,
+                    };
+                    if lit {
+                        shade(l.light, y, &sp, tri.color)
+                    } else {
+                        black(tri.color[3])
                     }
                 }
             };
@@ -179,10 +210,7 @@ impl SampleRenderer for LitSampleRaster<'_> {
         }
         let (u, v) = light_sample(&s[2..]);
         let y = l.light.point(u, v);
-        if self
-            .bvh
-            .occluded(sp.p, sub(y, sp.p), RAY_EPS, 1.0 - RAY_EPS)
-        {
+        if occluded(&self.bvh, sp.p, y) {
             return black(tri.color[3]);
         }
         shade(l.light, y, &sp, tri.color)

@@ -47,33 +47,45 @@ impl DiscontinuityFilter {
             let s = i.saturating_sub((m - 1) / 2).min(n - m);
             (s, s + m)
         };
+        // compact per-pixel keys for the inner loop: distance (NaN: no surface) and normal
+        let key: Vec<[f32; 4]> = surface
+            .par_iter()
+            .map(|p| match p {
+                Some((d, n)) => [*d as f32, n[0] as f32, n[1] as f32, n[2] as f32],
+                None => [f32::NAN; 4],
+            })
+            .collect();
+        let (tol, cmin) = (self.depth as f32, self.normal as f32);
         let mut out = e.to_vec();
         out.par_chunks_mut(w.max(1))
             .enumerate()
             .for_each(|(j, orow)| {
                 let (y0, y1) = start(j, h);
                 for i in 0..w {
-                    let Some((d0, n0)) = surface[j * w + i] else {
+                    let k0 = key[j * w + i];
+                    let d0 = k0[0];
+                    if d0.is_nan() {
                         continue;
-                    };
+                    }
                     let (x0, x1) = start(i, w);
-                    let mut acc = [0.0f64; 3];
-                    let mut cnt = 0usize;
+                    let mut acc = [0.0f32; 3];
+                    let mut cnt = 0u32;
                     for y in y0..y1 {
                         for x in x0..x1 {
                             let k = y * w + x;
-                            let Some((d, n)) = surface[k] else { continue };
-                            let cos = n[0] * n0[0] + n[1] * n0[1] + n[2] * n0[2];
-                            if (d - d0).abs() <= self.depth * d0 && cos >= self.normal {
+                            let q = key[k];
+                            let cos = q[1] * k0[1] + q[2] * k0[2] + q[3] * k0[3];
+                            // NaN (no surface) fails both tests
+                            if (q[0] - d0).abs() <= tol * d0 && cos >= cmin {
                                 for c in 0..3 {
-                                    acc[c] += e[k][c] as f64;
+                                    acc[c] += e[k][c];
                                 }
                                 cnt += 1;
                             }
                         }
                     }
                     if cnt > 0 {
-                        orow[i] = acc.map(|a| (a / cnt as f64) as f32);
+                        orow[i] = acc.map(|a| a / cnt as f32);
                     }
                 }
             });

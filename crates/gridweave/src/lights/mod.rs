@@ -21,14 +21,17 @@ mod vpl;
 
 pub use area::{polygon_irradiance, AreaLight, MAX_RADIANCE};
 pub use bvh::{Bvh, Hit};
-pub use direct::{lit_reference, render_lit, shadow_res, LitGridRaster, LitSampleRaster};
+pub use direct::{
+    lit_reference, render_lit, shadow_texels, LitGridRaster, LitSampleRaster, TEXELS_PER_SAMPLE,
+};
 pub use discontinuity::DiscontinuityFilter;
 pub use geometry::{world_triangles, WorldTriangle};
 pub use radiosity::{
-    radiosity, vpl_shadow_res, RadiosityMethod, RadiosityOptions, DEFAULT_CLAMP, MAX_TILE,
+    radiosity, radiosity_watched, vpl_shadow_res, RadiosityMethod, RadiosityOptions, DEFAULT_CLAMP,
+    MAX_TILE,
 };
 pub use scenes::{cornell as cornell_scene, soft_shadows as soft_shadows_scene};
-pub use shadow_map::{ShadowMap, BIAS_TEXELS};
+pub use shadow_map::{ShadowMap, BIAS_TEXELS, MAX_SLOPE, MAX_TAN};
 pub use vpl::{generate as generate_vpls, Vpl, MAX_VPLS};
 
 #[cfg(test)]

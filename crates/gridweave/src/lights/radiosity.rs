@@ -16,6 +16,7 @@ use crate::error::{invalid, Error, Result};
 use crate::layout::{Grid, MAX_PIXELS};
 use crate::raster::{dot, norm, sub, Scene};
 use crate::rng::Stream;
+use crate::watch::Watch;
 use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::fmt;
@@ -23,6 +24,8 @@ use std::str::FromStr;
 
 /// VPLs whose shadow maps are held at once.
 const CHUNK: usize = 32;
+/// Surface points per parallel task (and between two checks of the watch).
+const POINTS_PER_TASK: usize = 1024;
 /// Largest interleaving tile side.
 pub const MAX_TILE: usize = 64;
 
@@ -93,7 +96,8 @@ pub struct RadiosityOptions {
     /// The geometry term's distance floor as a fraction of the scene's diagonal:
     /// cos θ cos θ′ / max(r, clamp · diagonal)²; 0 leaves it unclamped.
     pub clamp: f64,
-    /// Shadow-map side; `None`: [`vpl_shadow_res`].
+    /// Hemicube side of the VPLs' shadow maps; `None`: [`vpl_shadow_res`] of the pixels
+    /// each VPL shades.
     pub shadow_res: Option<usize>,
 }
 
@@ -115,12 +119,13 @@ impl Default for RadiosityOptions {
 /// Default geometry-term floor: 5 % of the scene's diagonal.
 pub const DEFAULT_CLAMP: f64 = 0.05;
 
-/// The side of a VPL's shadow map for an image of `size`: a quarter of the image's mean
-/// side, within [32, 512] (VPL light is smooth; its shadows are blurred by the sum).
-pub fn vpl_shadow_res(size: [usize; 2]) -> usize {
-    (((size[0] * size[1]) as f64).sqrt() / 4.0)
-        .round()
-        .clamp(32.0, 512.0) as usize
+/// The hemicube side of a VPL whose light shades `pixels` pixels, the same rule for every
+/// method: a quarter of √pixels, within [16, 512] (VPL light is smooth and its shadows are
+/// blurred by the sum, so a map needs far fewer texels than it has pixels). `all` and
+/// `accumulation` shade every pixel with each VPL; `interleaved` one pixel class, 1/m² of
+/// them.
+pub fn vpl_shadow_res(pixels: usize) -> usize {
+    ((pixels as f64).sqrt() / 4.0).round().clamp(16.0, 512.0) as usize
 }
 
 /// What the camera sees at the pixel centres.
@@ -141,7 +146,7 @@ fn gbuffer(scene: &Scene, tris: &[super::geometry::WorldTriangle], size: [usize;
     let ids = primary.grid(&g);
     let w = size[0];
     let points = ids
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(k, &id)| {
             (id != NONE && tris[id as usize].shaded)
@@ -154,6 +159,12 @@ fn gbuffer(scene: &Scene, tris: &[super::geometry::WorldTriangle], size: [usize;
 /// Renders instant radiosity: H × W × 4 linear RGBA. Lambertian surfaces show
 /// ρ/π · Σ Φ_k/π · V_k · G_k (clamped), unshaded ones their colour, misses the background.
 pub fn radiosity(scene: &Scene, o: &RadiosityOptions) -> Result<Vec<f32>> {
+    radiosity_watched(scene, o, Watch::none())
+}
+
+/// As [`radiosity`], counting VPLs done on `watch` and stopping within a task of
+/// [`POINTS_PER_TASK`] points once it is cancelled ([`Error::Interrupted`]).
+pub fn radiosity_watched(scene: &Scene, o: &RadiosityOptions, watch: &Watch) -> Result<Vec<f32>> {
     scene.validate()?;
     let light = scene
         .area_light
@@ -192,7 +203,11 @@ pub fn radiosity(scene: &Scene, o: &RadiosityOptions) -> Result<Vec<f32>> {
     let floor2 = (o.clamp * diag).powi(2);
     let bvh = Bvh::new(tris.clone());
     let gb = gbuffer(scene, &tris, o.size);
-    let res = o.shadow_res.unwrap_or_else(|| vpl_shadow_res(o.size));
+    let shaded = match o.method {
+        RadiosityMethod::Interleaved => (w * h).div_ceil(classes),
+        _ => w * h,
+    };
+    let res = o.shadow_res.unwrap_or_else(|| vpl_shadow_res(shaded));
     let near = NEAR * diag;
 
     // the VPL sets and which one each pixel class uses
@@ -225,56 +240,67 @@ pub fn radiosity(scene: &Scene, o: &RadiosityOptions) -> Result<Vec<f32>> {
     } else {
         Stream::new(o.seed, 0xc1a55).permutation(classes)
     };
-    let mut irr = vec![[0.0f64; 3]; w * h];
-    for (si, range) in subsets.iter().enumerate() {
+    // each subset's shaded pixels, gathered into one contiguous list (the pixel classes it
+    // shades, de-interleaved), so that a VPL's lookups run over neighbouring points
+    let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); subsets.len()];
+    for (k, p) in gb.points.iter().enumerate() {
+        if p.is_some() {
+            pixels[assign[(k / w % m) * m + k % w % m]].push(k as u32);
+        }
+    }
+    watch.add_work(vpls.len() as u64);
+    let mut e = vec![[0.0f32; 3]; w * h];
+    for (range, idx) in subsets.iter().zip(&pixels) {
         let scale = total / range.len() as f64;
-        // the pixel classes (cx, cy) this subset shades
-        let classes_of: Vec<(usize, usize)> = (0..classes)
-            .filter(|&c| assign[c] == si)
-            .map(|c| (c % m, c / m))
+        let pts: Vec<([f64; 3], [f64; 3])> = idx
+            .par_iter()
+            .map(|&k| gb.points[k as usize].map_or(([0.0; 3], [0.0; 3]), |sp| (sp.p, sp.n)))
             .collect();
-        let row_has = |j: usize| classes_of.iter().any(|&(_, cy)| cy == j % m);
+        let mut sum = vec![[0.0f64; 3]; pts.len()];
         for chunk in vpls[range.clone()].chunks(CHUNK) {
             let maps: Vec<ShadowMap> = chunk
                 .par_iter()
-                .map(|v| ShadowMap::new(&tris, v.position, v.normal, res, near))
-                .collect();
-            irr.par_chunks_mut(w).enumerate().for_each(|(j, row)| {
-                if !row_has(j) {
-                    return;
-                }
-                // VPL by VPL along the row: one shadow map stays in cache for the whole row
-                for (v, map) in chunk.iter().zip(&maps) {
-                    for &(cx, cy) in &classes_of {
-                        if cy != j % m {
-                            continue;
-                        }
-                        for i in (cx..w).step_by(m) {
-                            let Some(sp) = &gb.points[j * w + i] else {
-                                continue;
-                            };
-                            let d = sub(sp.p, v.position);
+                .map(|v| {
+                    watch.check()?;
+                    Ok(ShadowMap::new(&tris, v.position, v.normal, res, near))
+                })
+                .collect::<Result<_>>()?;
+            sum.par_chunks_mut(POINTS_PER_TASK)
+                .zip(pts.par_chunks(POINTS_PER_TASK))
+                .try_for_each(|(acc, pts)| {
+                    watch.check()?;
+                    // VPL by VPL over the points: one shadow map stays in cache
+                    for (v, map) in chunk.iter().zip(&maps) {
+                        for (a, &(p, n)) in acc.iter_mut().zip(pts) {
+                            let d = sub(p, v.position);
                             let r2 = dot(d, d);
                             let r = r2.sqrt();
                             let cv = dot(v.normal, d) / r;
-                            let cx = -dot(sp.n, d) / r;
-                            if !(cv > 0.0 && cx > 0.0 && map.visible(sp.p, sp.n)) {
+                            let cx = -dot(n, d) / r;
+                            // a hemicube answers for every point in front of the VPL
+                            if !(cv > 0.0 && cx > 0.0 && map.visible(p, n) != Some(false)) {
                                 continue;
                             }
                             let g = cv * cx / r2.max(floor2) / PI * scale;
                             for c in 0..3 {
-                                row[i][c] += v.flux[c] * g;
+                                a[c] += v.flux[c] * g;
                             }
                         }
                     }
-                }
-            });
+                    Ok::<(), Error>(())
+                })?;
+            watch.advance(chunk.len() as u64)?;
+        }
+        for (&k, v) in idx.iter().zip(&sum) {
+            e[k as usize] = v.map(|x| x as f32);
         }
     }
-    let mut e: Vec<[f32; 3]> = irr.iter().map(|v| v.map(|x| x as f32)).collect();
     if o.filter {
-        let surf: Vec<Option<(f64, [f64; 3])>> =
-            gb.points.iter().map(|p| p.map(|s| (s.dist, s.n))).collect();
+        let surf: Vec<Option<(f64, [f64; 3])>> = gb
+            .points
+            .par_iter()
+            .map(|p| p.map(|s| (s.dist, s.n)))
+            .collect();
         e = DiscontinuityFilter::new(m).apply(o.size, &e, &surf);
     }
     let mut out = vec![0.0f32; w * h * 4];

@@ -1,39 +1,124 @@
 //! Shadow maps: the depth of the scene seen from a point light (a light sample or a
-//! virtual point light) over the hemisphere in front of it, as a hemicube: one 90° face
-//! along the normal and the upper halves of four side faces, each rasterized with the
-//! project's scan converter. Lookups compare against a slope-scaled bias.
+//! virtual point light), rasterized with the project's scan converter and read with a
+//! slope-scaled bias. Two shapes:
+//!
+//! - a **hemicube** ([`ShadowMap::new`]): one 90° face along the light's normal and the upper
+//!   halves of four side faces, covering the whole hemisphere in front of the light (virtual
+//!   point lights, whose light reaches everything in front of them);
+//! - a **fitted frustum** ([`ShadowMap::fitted`]): one perspective face along the light's
+//!   normal whose window is fitted to the receivers the camera can see, so that every texel
+//!   lies where shading samples are. Receivers outside it (seen from the light more
+//!   obliquely than [`MAX_TAN`]) get no answer, and the renderer casts a shadow ray.
 use super::geometry::WorldTriangle;
-use super::scan;
-use crate::raster::{clip_plane, cross, dot, normalize, ScreenTriangle, Setup};
+use super::scan::{self, Lattice};
+use crate::raster::{clip_plane, cross, dot, normalize, snap, ScreenTriangle, Setup};
 
-/// Bias in texel footprints: the depth a receiver may lie behind the stored depth and
-/// still count as lit, times (1 + tan θ) for a receiver tilted by θ from the light.
+/// Bias in texels: a receiver counts as lit while it lies at most this many times (one
+/// texel's footprint + the change of its own plane's depth over one texel) behind the
+/// stored depth.
 pub const BIAS_TEXELS: f64 = 1.0;
-/// Largest slope factor of the bias (grazing receivers).
-const MAX_SLOPE: f64 = 8.0;
-/// The frustum of each face reaches this much past 45° (in tangent units), so triangles are
-/// clipped outside the texels a lookup can reach.
+/// Largest tangent of a receiver's tilt from the light ray that the bias follows (grazing
+/// receivers get the bias of this tilt).
+pub const MAX_SLOPE: f64 = 8.0;
+/// The frustum of each hemicube face reaches this much past 45° (in tangent units), so
+/// triangles are clipped outside the texels a lookup can reach.
 const MARGIN: f64 = 0.02;
 /// Largest face side in texels.
 pub const MAX_SHADOW_RES: usize = 4096;
+/// Largest tangent of the angle between a fitted frustum's axis and its edges (71.6°).
+pub const MAX_TAN: f64 = 3.0;
 
-/// One face: forward, right and down axes; `rows` texel rows of `res` columns.
+/// One face: forward, right and down axes; a window of `w` × `h` texels whose texel (i, j)
+/// covers the tangents x = r·v / f·v ∈ x0 + [i, i + 1) / sx and y = d·v / f·v ∈
+/// y0 + [j, j + 1) / sy.
 #[derive(Clone, Debug)]
 struct Face {
     f: [f64; 3],
     r: [f64; 3],
     d: [f64; 3],
-    rows: usize,
-    /// Distance along `f` of the nearest surface per texel (∞: nothing).
-    z: Vec<f32>,
+    x0: f64,
+    y0: f64,
+    sx: f64,
+    sy: f64,
+    w: usize,
+    h: usize,
+    /// −1 / (distance along `f`) of the nearest surface per texel (+∞: nothing): the depth
+    /// the scan converter interpolates (linear over the face).
+    key: Vec<f32>,
 }
 
-/// The depth map of a point light's hemisphere.
+impl Face {
+    /// Rasterizes `tris` seen from `origin`, clipped to the window widened by `margin`
+    /// tangent units and to the distance `near`.
+    fn render(&mut self, tris: &[WorldTriangle], origin: [f64; 3], near: f64, margin: f64) {
+        let (cx0, cy0) = (self.x0 - margin, self.y0 - margin);
+        let (cx1, cy1) = (
+            self.x0 + self.w as f64 / self.sx + margin,
+            self.y0 + self.h as f64 / self.sy + margin,
+        );
+        let mut setups = Vec::new();
+        for t in tris {
+            let cs: Vec<[f64; 3]> =
+                t.v.iter()
+                    .map(|p| {
+                        let v = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
+                        [dot(v, self.r), dot(v, self.d), dot(v, self.f)]
+                    })
+                    .collect();
+            let mut poly = clip_plane(&cs, |v| v[2] - near);
+            for plane in 0..4 {
+                if poly.len() < 3 {
+                    break;
+                }
+                poly = match plane {
+                    0 => clip_plane(&poly, |v| v[0] - cx0 * v[2]),
+                    1 => clip_plane(&poly, |v| cx1 * v[2] - v[0]),
+                    2 => clip_plane(&poly, |v| v[1] - cy0 * v[2]),
+                    _ => clip_plane(&poly, |v| cy1 * v[2] - v[1]),
+                };
+            }
+            if poly.len() < 3 {
+                continue;
+            }
+            let proj: Vec<[f32; 3]> = poly
+                .iter()
+                .map(|v| {
+                    [
+                        ((v[0] / v[2] - self.x0) * self.sx) as f32,
+                        ((v[1] / v[2] - self.y0) * self.sy) as f32,
+                        (-1.0 / v[2]) as f32,
+                    ]
+                })
+                .collect();
+            for i in 1..proj.len() - 1 {
+                let st = ScreenTriangle {
+                    p: [proj[0], proj[i], proj[i + 1]],
+                    color: [0.0; 4],
+                };
+                if let Some(s) = Setup::new(&st) {
+                    setups.push(s);
+                }
+            }
+        }
+        let xf: Vec<f64> = (0..self.w).map(|i| snap(i as f64 + 0.5)).collect();
+        let yf: Vec<f64> = (0..self.h).map(|j| snap(j as f64 + 0.5)).collect();
+        let lattice = Lattice {
+            xf: &xf,
+            yf: &yf,
+            ox: 0.5,
+            sx: 1.0,
+        };
+        self.key = scan::depth(&setups, &lattice);
+    }
+}
+
+/// The depth map of a point light.
 #[derive(Clone, Debug)]
 pub struct ShadowMap {
     origin: [f64; 3],
     normal: [f64; 3],
-    res: usize,
+    /// The faces cover the whole hemisphere (a hemicube), else one window.
+    whole: bool,
     faces: Vec<Face>,
 }
 
@@ -51,9 +136,52 @@ pub fn tangents(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     (t1, t2)
 }
 
+/// The tangent window (x0, x1, y0, y1) of the parts of `receivers` in front of the light at
+/// `origin` with axes (r, d, f), farther than `near` and within [`MAX_TAN`] of the axis;
+/// `None` when no receiver is there.
+fn window(
+    receivers: &[Vec<[f64; 3]>],
+    origin: [f64; 3],
+    (r, d, f): ([f64; 3], [f64; 3], [f64; 3]),
+    near: f64,
+) -> Option<[f64; 4]> {
+    let mut b = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for poly in receivers {
+        let cs: Vec<[f64; 3]> = poly
+            .iter()
+            .map(|p| {
+                let v = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
+                [dot(v, r), dot(v, d), dot(v, f)]
+            })
+            .collect();
+        let mut poly = clip_plane(&cs, |v| v[2] - near);
+        for plane in 0..4 {
+            if poly.len() < 3 {
+                break;
+            }
+            poly = match plane {
+                0 => clip_plane(&poly, |v| MAX_TAN * v[2] - v[0]),
+                1 => clip_plane(&poly, |v| MAX_TAN * v[2] + v[0]),
+                2 => clip_plane(&poly, |v| MAX_TAN * v[2] - v[1]),
+                _ => clip_plane(&poly, |v| MAX_TAN * v[2] + v[1]),
+            };
+        }
+        for v in &poly {
+            let (x, y) = (v[0] / v[2], v[1] / v[2]);
+            b = [b[0].min(x), b[1].max(x), b[2].min(y), b[3].max(y)];
+        }
+    }
+    (b[0] <= b[1] && b[2] <= b[3]).then_some(b)
+}
+
 impl ShadowMap {
-    /// Renders the map of the light at `origin` facing unit `normal`, `res` × `res` texels per
-    /// full face; `near` is the nearest distance kept (clip plane of every face).
+    /// Renders the hemicube of the light at `origin` facing unit `normal`, `res` × `res`
+    /// texels per full face; `near` is the nearest distance kept (clip plane of every face).
     pub fn new(
         tris: &[WorldTriangle],
         origin: [f64; 3],
@@ -65,108 +193,116 @@ impl ShadowMap {
         let n = normalize(normal);
         let (t1, t2) = tangents(n);
         let neg = |v: [f64; 3]| [-v[0], -v[1], -v[2]];
-        let mut faces = vec![Face {
-            f: n,
-            r: t1,
-            d: t2,
-            rows: res,
-            z: Vec::new(),
-        }];
+        let s = 0.5 * res as f64;
+        let face = |f, r, d, h| Face {
+            f,
+            r,
+            d,
+            x0: -1.0,
+            y0: -1.0,
+            sx: s,
+            sy: s,
+            w: res,
+            h,
+            key: Vec::new(),
+        };
+        let mut faces = vec![face(n, t1, t2, res)];
         for f in [t1, neg(t1), t2, neg(t2)] {
-            // down = −n: rows above the face's centre line look into the hemisphere
+            // down = −n: the rows above the face's centre line look into the hemisphere
             let d = neg(n);
-            faces.push(Face {
-                f,
-                r: cross(d, f),
-                d,
-                rows: res.div_ceil(2),
-                z: Vec::new(),
-            });
+            faces.push(face(f, cross(d, f), d, res.div_ceil(2)));
         }
-        let half = 0.5 * res as f64;
-        let k = 1.0 + MARGIN;
         for face in &mut faces {
-            let side = face.rows < res;
-            let mut setups = Vec::new();
-            for t in tris {
-                let cs: Vec<[f64; 3]> =
-                    t.v.iter()
-                        .map(|p| {
-                            let v = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
-                            [dot(v, face.r), dot(v, face.d), dot(v, face.f)]
-                        })
-                        .collect();
-                let mut poly = clip_plane(&cs, |v| v[2] - near);
-                let ylim = if side { MARGIN } else { k };
-                for plane in 0..4 {
-                    if poly.len() < 3 {
-                        break;
-                    }
-                    poly = match plane {
-                        0 => clip_plane(&poly, |v| k * v[2] - v[0]),
-                        1 => clip_plane(&poly, |v| k * v[2] + v[0]),
-                        2 => clip_plane(&poly, |v| ylim * v[2] - v[1]),
-                        _ => clip_plane(&poly, |v| k * v[2] + v[1]),
-                    };
-                }
-                if poly.len() < 3 {
-                    continue;
-                }
-                let proj: Vec<[f32; 3]> = poly
-                    .iter()
-                    .map(|v| {
-                        [
-                            (half * (v[0] / v[2] + 1.0)) as f32,
-                            (half * (v[1] / v[2] + 1.0)) as f32,
-                            (-1.0 / v[2]) as f32,
-                        ]
-                    })
-                    .collect();
-                for i in 1..proj.len() - 1 {
-                    let st = ScreenTriangle {
-                        p: [proj[0], proj[i], proj[i + 1]],
-                        color: [0.0; 4],
-                    };
-                    if let Some(s) = Setup::new(&st) {
-                        setups.push(s);
-                    }
-                }
-            }
-            let xf: Vec<f64> = (0..res)
-                .map(|i| crate::raster::snap(i as f64 + 0.5))
-                .collect();
-            let yf: Vec<f64> = (0..face.rows)
-                .map(|j| crate::raster::snap(j as f64 + 0.5))
-                .collect();
-            let (_, key) = scan::nearest(&setups, &xf, &yf);
-            face.z = key
-                .iter()
-                .map(|&q| if q < 0.0 { -1.0 / q } else { f32::INFINITY })
-                .collect();
+            face.render(tris, origin, near, MARGIN);
         }
         ShadowMap {
             origin,
             normal: n,
-            res,
+            whole: true,
             faces,
         }
     }
 
-    /// Texels per full face side.
+    /// Renders one perspective face along unit `normal` from `origin`, its window fitted to
+    /// the parts of `receivers` (convex polygons) in front of the light within [`MAX_TAN`]
+    /// of the normal, with about `texels` square texels; `near` as for [`ShadowMap::new`].
+    pub fn fitted(
+        tris: &[WorldTriangle],
+        origin: [f64; 3],
+        normal: [f64; 3],
+        receivers: &[Vec<[f64; 3]>],
+        texels: usize,
+        near: f64,
+    ) -> ShadowMap {
+        let n = normalize(normal);
+        let (t1, t2) = tangents(n);
+        let mut faces = Vec::new();
+        if let Some([x0, x1, y0, y1]) = window(receivers, origin, (t1, t2, n), near) {
+            let (ww, hh) = ((x1 - x0).max(1e-9), (y1 - y0).max(1e-9));
+            let texels = texels.clamp(1, MAX_SHADOW_RES * MAX_SHADOW_RES) as f64;
+            let w = ((texels * ww / hh).sqrt().round() as usize).clamp(1, MAX_SHADOW_RES);
+            let h = ((texels / w as f64).round() as usize).clamp(1, MAX_SHADOW_RES);
+            let mut face = Face {
+                f: n,
+                r: t1,
+                d: t2,
+                x0,
+                y0,
+                sx: w as f64 / ww,
+                sy: h as f64 / hh,
+                w,
+                h,
+                key: Vec::new(),
+            };
+            // one texel of margin: lookups within half a texel outside the window still
+            // read the texels at its edge
+            let margin = (1.0 / face.sx).max(1.0 / face.sy);
+            face.render(tris, origin, near, margin);
+            faces.push(face);
+        }
+        ShadowMap {
+            origin,
+            normal: n,
+            whole: false,
+            faces,
+        }
+    }
+
+    /// Texels per side of the largest face (`w.max(h)`), 0 for an empty map.
     pub fn res(&self) -> usize {
-        self.res
+        self.faces.iter().map(|f| f.w.max(f.h)).max().unwrap_or(0)
+    }
+
+    /// Texels of all faces together.
+    pub fn texels(&self) -> usize {
+        self.faces.iter().map(|f| f.w * f.h).sum()
+    }
+
+    /// The largest texel side in tangent units (its footprint at unit distance along the
+    /// axis); ∞ for an empty map.
+    pub fn texel_tan(&self) -> f64 {
+        self.faces
+            .iter()
+            .map(|f| (1.0 / f.sx).max(1.0 / f.sy))
+            .fold(f64::NEG_INFINITY, f64::max)
+            .max(if self.faces.is_empty() {
+                f64::INFINITY
+            } else {
+                0.0
+            })
     }
 
     /// Whether the light reaches point `p` of a surface with unit normal `n_p`: false behind
-    /// the light's hemisphere, else the depth test with the slope-scaled bias.
-    pub fn visible(&self, p: [f64; 3], n_p: [f64; 3]) -> bool {
+    /// the light's plane, else the depth test with the slope-scaled bias; `None` where a
+    /// fitted map does not reach (the caller casts a shadow ray).
+    pub fn visible(&self, p: [f64; 3], n_p: [f64; 3]) -> Option<bool> {
         let v = [
             p[0] - self.origin[0],
             p[1] - self.origin[1],
             p[2] - self.origin[2],
         ];
         if dot(v, self.normal) < 0.0 {
-            return false;
+            return Some(false);
         }
         let mut best = (0usize, f64::NEG_INFINITY);
         for (k, f) in self.faces.iter().enumerate() {
@@ -177,22 +313,31 @@ impl ShadowMap {
         }
         let (k, z) = best;
         if z <= 0.0 {
-            return true;
+            return if self.whole { Some(true) } else { None };
         }
         let f = &self.faces[k];
-        let (sx, sy) = (dot(v, f.r) / z, dot(v, f.d) / z);
-        let half = 0.5 * self.res as f64;
-        let i = ((half * (sx + 1.0)).floor().max(0.0) as usize).min(self.res - 1);
-        let j = ((half * (sy + 1.0)).floor().max(0.0) as usize).min(f.rows - 1);
-        let stored = f.z[j * self.res + i] as f64;
-        if !stored.is_finite() {
-            return true;
+        let (tx, ty) = (dot(v, f.r) / z, dot(v, f.d) / z);
+        let (u, w) = ((tx - f.x0) * f.sx, (ty - f.y0) * f.sy);
+        if !self.whole && !(u >= -0.5 && u < f.w as f64 + 0.5 && w >= -0.5 && w < f.h as f64 + 0.5)
+        {
+            return None;
         }
-        let len2 = dot(v, v);
-        let c = (dot(n_p, v).abs() / len2.sqrt()).max(1e-6);
-        let tan = ((1.0 - c * c).max(0.0).sqrt() / c).min(MAX_SLOPE);
-        let texel = z * (2.0 / self.res as f64) * (1.0 + sx * sx + sy * sy);
-        let bias = BIAS_TEXELS * texel * (1.0 + tan) + 1e-6 * z;
-        z <= stored + bias
+        let i = (u.floor().max(0.0) as usize).min(f.w - 1);
+        let j = (w.floor().max(0.0) as usize).min(f.h - 1);
+        let q = f.key[j * f.w + i] as f64;
+        if q >= 0.0 {
+            return Some(true);
+        }
+        let stored = -1.0 / q;
+        // the receiver's own plane n_p·x = n_p·v seen through this face has 1/z affine in the
+        // tangents with gradient (n_p·r, n_p·d) / (n_p·v): over one texel its axial depth
+        // changes by z² Δ |(n_p·r, n_p·d)| / |n_p·v| (capped at a tilt of MAX_SLOPE)
+        let texel = (1.0 / f.sx).max(1.0 / f.sy);
+        let (nr, nd) = (dot(n_p, f.r), dot(n_p, f.d));
+        let len = dot(v, v).sqrt();
+        let cos = (dot(n_p, v).abs() / len).max(1.0 / (1.0 + MAX_SLOPE * MAX_SLOPE).sqrt());
+        let slope = z * z * texel * (nr * nr + nd * nd).sqrt() / (len * cos);
+        let bias = BIAS_TEXELS * (z * texel + slope) + 1e-6 * z;
+        Some(z <= stored + bias)
     }
 }

@@ -178,10 +178,36 @@ fn shadow_map_agrees_with_ray_casting_outside_the_bias_band() {
     let scene = builtin("soft-shadows").unwrap();
     let l = scene.area_light.clone().unwrap();
     let tris = world_triangles(&scene);
-    let bvh = Bvh::new(tris.clone());
     let y = l.point(0.3, 0.6);
-    let res = 2048;
-    let map = ShadowMap::new(&tris, y, l.normal(), res, 1e-3);
+    // the hemicube of a VPL, and the fitted frustum an accumulation-buffer grid of a
+    // 512 × 512 image uses
+    let hemicube = ShadowMap::new(&tris, y, l.normal(), 2048, 1e-3);
+    let size = [512, 512];
+    let receivers = camera::Primary::new(&scene, size).receivers(&tris, size);
+    let fitted = ShadowMap::fitted(
+        &tris,
+        y,
+        l.normal(),
+        &receivers,
+        shadow_texels(size[0] * size[1]),
+        1e-3,
+    );
+    for (name, map) in [("hemicube", &hemicube), ("fitted", &fitted)] {
+        agrees_with_ray_casting(&tris, y, l.normal(), map, name);
+    }
+}
+
+/// Shadow-map visibility of `map` from light point `y` equals ray casting on 6000 random
+/// surface points where it answers, outside the bias band and away from shadow edges.
+fn agrees_with_ray_casting(
+    tris: &[WorldTriangle],
+    y: [f64; 3],
+    nl: [f64; 3],
+    map: &ShadowMap,
+    name: &str,
+) {
+    const POINTS: usize = 6000;
+    let bvh = Bvh::new(tris.to_vec());
     let mut rng = Stream::new(11, 2);
     let area = |t: &WorldTriangle| {
         0.5 * norm(crate::raster::cross(
@@ -192,7 +218,7 @@ fn shadow_map_agrees_with_ray_casting_outside_the_bias_band() {
     let total: f64 = tris.iter().map(area).sum();
     let (mut kept, mut shadowed) = (0, 0);
     let mut tested = 0;
-    while kept < 2000 && tested < 200_000 {
+    while kept < POINTS && tested < 100 * POINTS {
         tested += 1;
         // an area-weighted random surface point
         let mut pick = rng.next_f64() * total;
@@ -216,7 +242,7 @@ fn shadow_map_agrees_with_ray_casting_outside_the_bias_band() {
             t.n
         };
         let cos = dot(n, d) / norm(d);
-        if dot(l.normal(), d) >= 0.0 || cos <= 0.2 {
+        if dot(nl, d) >= 0.0 || cos <= 0.2 {
             continue; // behind the light, or grazing (the bias band covers it)
         }
         let seen = |q: [f64; 3]| !bvh.occluded(q, sub(y, q), 1e-6, 1.0 - 1e-6);
@@ -227,10 +253,16 @@ fn shadow_map_agrees_with_ray_casting_outside_the_bias_band() {
                 continue;
             }
         }
-        // away from shadow edges: visibility is the same within 3 texel footprints (at the
-        // corner scale of a face) around p on its surface
+        // where the map answers, away from shadow edges: visibility is the same within 3
+        // texel footprints around p on its surface (a texel's footprint grows as 1 + t² with
+        // the tangent t from the axis; 3 at a hemicube face's corner)
+        let Some(answer) = map.visible(p, n) else {
+            continue;
+        };
+        let z = -dot(nl, d);
+        let t2 = (dot(d, d) - z * z).max(0.0) / (z * z);
         let (e1, e2) = crate::lights::shadow_map::tangents(n);
-        let r = 3.0 * 3.0 * (2.0 / res as f64) * norm(d) / cos;
+        let r = 3.0 * (1.0 + t2.min(2.0)) * map.texel_tan() * norm(d) / cos;
         let edge = (0..32).any(|k| {
             let ang = (k % 16) as f64 * std::f64::consts::PI / 8.0;
             let r = if k < 16 { r } else { 0.5 * r };
@@ -243,15 +275,14 @@ fn shadow_map_agrees_with_ray_casting_outside_the_bias_band() {
         kept += 1;
         shadowed += usize::from(!v);
         assert_eq!(
-            map.visible(p, n),
-            v,
-            "point {p:?}: ray cast says visible = {v}"
+            answer, v,
+            "{name}, point {p:?}: ray cast says visible = {v}"
         );
     }
-    assert!(kept == 2000, "only {kept} usable points");
+    assert!(kept == POINTS, "{name}: only {kept} usable points");
     assert!(
         shadowed >= 20,
-        "only {shadowed} shadowed points: the test needs both kinds"
+        "{name}: only {shadowed} shadowed points: the test needs both kinds"
     );
 }
 

@@ -179,28 +179,7 @@ pub(crate) fn cover_rows(r: &Rows, bin: &[Binned], row0: usize, idx: &mut [u32],
         }
         for b in e.b0..e.b1 {
             let y = yf[b];
-            let (mut lo, mut hi) = (e.a0, e.a1);
-            for j in 0..3 {
-                let ey = s.b[j] * y + s.c[j];
-                let aj = s.a[j];
-                if aj == 0.0 {
-                    if ey <= 0.0 {
-                        hi = lo;
-                    }
-                    continue;
-                }
-                let test = |i: usize| aj * xf[i] + ey > 0.0;
-                // a_k = −dy, so −ey / (a_k · SUBPIXEL) = ey · inv_a_k
-                let est = (ey * s.inv_a[j] - r.ox) * r.inv_sx;
-                if aj > 0.0 {
-                    lo = crossing(test, est.ceil(), lo, hi, true);
-                } else {
-                    hi = crossing(test, est.ceil(), lo, hi, false);
-                }
-                if lo >= hi {
-                    break;
-                }
-            }
+            let (lo, hi) = row_span(r, s, y, e.a0, e.a1);
             if lo >= hi {
                 continue;
             }
@@ -218,6 +197,37 @@ pub(crate) fn cover_rows(r: &Rows, bin: &[Binned], row0: usize, idx: &mut [u32],
             }
         }
     }
+}
+
+/// The columns `lo..hi` of the row at fixed-point `y` that triangle `s` covers, within
+/// columns `a0..a1` of `r` (empty when `lo >= hi`): each edge's crossing estimated by a
+/// division, then moved to the exact fixed-point test's answer.
+#[inline(always)]
+pub(crate) fn row_span(r: &Rows, s: &Setup, y: f64, a0: usize, a1: usize) -> (usize, usize) {
+    let xf = r.xf;
+    let (mut lo, mut hi) = (a0, a1);
+    for j in 0..3 {
+        let ey = s.b[j] * y + s.c[j];
+        let aj = s.a[j];
+        if aj == 0.0 {
+            if ey <= 0.0 {
+                hi = lo;
+            }
+            continue;
+        }
+        let test = |i: usize| aj * xf[i] + ey > 0.0;
+        // a_k = −dy, so −ey / (a_k · SUBPIXEL) = ey · inv_a_k
+        let est = (ey * s.inv_a[j] - r.ox) * r.inv_sx;
+        if aj > 0.0 {
+            lo = crossing(test, est.ceil(), lo, hi, true);
+        } else {
+            hi = crossing(test, est.ceil(), lo, hi, false);
+        }
+        if lo >= hi {
+            break;
+        }
+    }
+    (lo, hi)
 }
 
 impl GridRenderer for GridRaster<'_> {

@@ -38,6 +38,7 @@ pub use scene::{
 
 // the lights build on the scan converter's fixed point and the one projection path
 pub(crate) use fixed::{snap, Setup};
+pub(crate) use grid::{cover_rows, row_span, Binned, Rows};
 pub(crate) use scene::{clip_plane, cross, dot, norm, normalize, sub, Pose, Projector};
 
 #[cfg(test)]
