@@ -1,5 +1,7 @@
-//! Criterion benches of volume slicing: plain against interleaved (2 × 2 tile) at 512 × 512 on
-//! the 256³ phantom, and the general box-filter interleaver alone on the 2 × 2 pixel classes
+//! Criterion benches of volume rendering: plain slicing, interleaved slicing (2 × 2 tile) and the
+//! ray marcher (packets of neighbouring rays, on the widest SIMD path of the CPU, or the one
+//! `GRIDWEAVE_SIMD` names) at 512 × 512 on the 256³ phantom, and the general box-filter
+//! interleaver alone on the 2 × 2 pixel classes
 //! (four 256 × 256 class images into the 512 × 512 image), whose cost does not depend on the
 //! number of planes. The renderers write each class straight into its pixels, so their
 //! interleaving overhead is the difference between the interleaved and the plain render.
@@ -28,7 +30,11 @@ fn volume(c: &mut Criterion) {
     let mut g = c.benchmark_group("volume");
     g.sample_size(10);
     for planes in [60usize, 120] {
-        for method in [RenderMethod::Slices, RenderMethod::Interleaved] {
+        for method in [
+            RenderMethod::Slices,
+            RenderMethod::Interleaved,
+            RenderMethod::RayMarch,
+        ] {
             let o = RenderOptions {
                 method,
                 planes,
