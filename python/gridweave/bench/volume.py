@@ -3,7 +3,8 @@
 1. Time against P for plain and interleaved slicing at 512 x 512 of the volume given, else CThead
    from :data:`gridweave.bench.DATA`, else the synthetic phantom when that is absent, and the
    interleaving overhead in equivalent planes: (t_interleaved(P) - t_plain(P)) / (seconds per
-   plane), seconds per plane from a least-squares line through the plain timings.
+   plane), seconds per plane from a least-squares line through the plain timings; from the best
+   wall times and, steadier on a shared machine, from the median process CPU times.
 2. Against VTK's vtkFixedPointVolumeRayCastMapper (pip ``vtk``, a development dependency) on
    the same volume, image size, transfer function (no shading) and samples per ray (VTK's sample
    distance = our plane spacing), with as many threads as gridweave's (one per core), VTK and
@@ -21,6 +22,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -42,22 +44,43 @@ def _subject(volume: str | os.PathLike[str] | None) -> tuple[gv.Volume, dict[str
     return gv.load_volume("phantom:256"), {"view": (0.0, -1.0, 0.5), "up": None}
 
 
+def _cpu_times(cases: dict[str, Any], repeat: int) -> dict[str, tuple[float, float]]:
+    """(best wall time, median process CPU time) of each case, the cases alternating in every
+    round. CPU time (all threads) holds up better than wall time on a machine shared with
+    other work: it leaves out the time the threads wait for a core."""
+    wall: dict[str, list[float]] = {k: [] for k in cases}
+    cpu: dict[str, list[float]] = {k: [] for k in cases}
+    for _ in range(repeat):
+        for k, f in cases.items():
+            t, c = time.perf_counter(), time.process_time()
+            f()
+            cpu[k].append(time.process_time() - c)
+            wall[k].append(time.perf_counter() - t)
+    return {k: (min(wall[k]), float(np.median(cpu[k]))) for k in cases}
+
+
 def planes_bench(vol: gv.Volume, cam: dict[str, Any], quick: bool) -> dict[str, Any]:
-    """Time against P, plain and interleaved, and the overhead in equivalent planes."""
+    """Time against P, plain and interleaved, and the overhead in equivalent planes (from the
+    best wall times and from the median CPU times)."""
     size = (256, 256) if quick else (512, 512)
     ps = (15, 30, 60) if quick else (30, 60, 120, 240)
-    repeat = 3 if quick else 7
+    repeat = 3 if quick else 15
     rows = []
     for p in ps:
-        b = best_times({m: (lambda p=p, m=m: gv.render_volume(vol, planes=p, method=m, tile=2, size=size, **cam))
+        b = _cpu_times({m: (lambda p=p, m=m: gv.render_volume(vol, planes=p, method=m, tile=2, size=size, **cam))
                         for m in ("slices", "interleaved")}, repeat)
-        rows.append({"planes": p, "plain_s": b["slices"].seconds, "interleaved_s": b["interleaved"].seconds})
-    slope, intercept = np.polyfit([r["planes"] for r in rows], [r["plain_s"] for r in rows], 1)
-    for r in rows:
-        r["overhead_planes"] = float((r["interleaved_s"] - r["plain_s"]) / slope)
-    return {"volume": vol.name, "size": list(size), "seconds_per_plane": float(slope),
-            "fixed_seconds": float(intercept), "rows": rows,
-            "mean_overhead_planes": float(np.mean([r["overhead_planes"] for r in rows]))}
+        rows.append({"planes": p, "plain_s": b["slices"][0], "interleaved_s": b["interleaved"][0],
+                     "plain_cpu_s": b["slices"][1], "interleaved_cpu_s": b["interleaved"][1]})
+    res: dict[str, Any] = {"volume": vol.name, "size": list(size), "rows": rows}
+    for kind, suffix in (("wall", "_s"), ("cpu", "_cpu_s")):
+        slope, intercept = np.polyfit([r["planes"] for r in rows], [r["plain" + suffix] for r in rows], 1)
+        key = "overhead_planes" if kind == "wall" else "overhead_planes_cpu"
+        for r in rows:
+            r[key] = float((r["interleaved" + suffix] - r["plain" + suffix]) / slope)
+        res["seconds_per_plane" if kind == "wall" else "cpu_seconds_per_plane"] = float(slope)
+        res["fixed_seconds" if kind == "wall" else "fixed_cpu_seconds"] = float(intercept)
+        res["mean_" + key] = float(np.mean([r[key] for r in rows]))
+    return res
 
 
 def _threads() -> int:
