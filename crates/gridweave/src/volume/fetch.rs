@@ -100,6 +100,30 @@ impl<'a> Fetch<'a> {
         v
     }
 
+    /// Asks the cache for the voxels of the first and the last lane's cells `ahead` voxel
+    /// indices away (a few samples further on: the rays step to new voxel rows at every sample,
+    /// and gathers do not train the hardware prefetchers). Only a hint: results do not change.
+    #[inline(always)]
+    pub(super) fn prefetch<const L: usize>(&self, c: &[[u32; L]; 3], ahead: &[[f32; L]; 3]) {
+        #[cfg(target_arch = "x86_64")]
+        for l in [0, L / 2, L - 1] {
+            let at = |a: usize| (c[a][l] as f32 + ahead[a][l]) as isize;
+            let (nx, nxy) = (self.nx as isize, self.nxy as isize);
+            let b = at(2) * nxy + at(1) * nx + at(0);
+            for d in [0, nx, nxy, nxy + nx] {
+                // a pointer that may lie outside the volume, never read through
+                let p = self.data.as_ptr().wrapping_offset(b + d) as *const i8;
+                // SAFETY: a prefetch is a hint that never faults and never reads into the
+                // program, whatever the address; SSE is part of every x86-64 CPU.
+                unsafe {
+                    core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(p)
+                };
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = (c, ahead);
+    }
+
     /// [`VolumeView::interpolate`] in every lane, in cells from [`Fetch::cells`]: the same
     /// f32 operations in the same order as [`super::trilinear`].
     #[inline(always)]

@@ -10,6 +10,9 @@ use super::options::q8 as q8_round;
 /// Rays per packet: sixteen f32 lanes fill one AVX-512 register (two AVX2 ones).
 pub(super) const LANES: usize = 16;
 
+/// How many samples ahead the packets prefetch voxels.
+pub(super) const PREFETCH: f32 = 6.0;
+
 /// A renderer's packet function: colours of up to [`LANES`] rays (`None`: misses the box)
 /// with one depth offset.
 pub(super) type PacketFn<'a> = dyn Fn(&[Option<IndexRay>], f64, &mut [[f32; 4]]) + Sync + 'a;
@@ -146,6 +149,19 @@ impl<const L: usize> Lanes<L> {
             self.b[i][l] = r.b[i] as f32;
             self.du[i][l] = self.b[i][l] * step;
         }
+    }
+
+    /// `n` steps in voxel-index units, per lane (what to prefetch).
+    #[inline(always)]
+    pub(super) fn ahead(&self, n: f32) -> [[f32; L]; 3] {
+        let axis = |i: usize| -> [f32; L] {
+            let mut v = [0f32; L];
+            for l in 0..L {
+                v[l] = self.du[i][l] * n;
+            }
+            v
+        };
+        [axis(0), axis(1), axis(2)]
     }
 
     /// Whether any lane has samples left.

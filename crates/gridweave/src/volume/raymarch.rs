@@ -4,7 +4,7 @@ use super::camera::Camera;
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
-use super::lanes::{any, mask, under, Lanes, PacketFn, LANES};
+use super::lanes::{any, mask, under, Lanes, PacketFn, LANES, PREFETCH};
 use super::occupancy::{BlockRanges, Occupancy};
 use super::options::Compositing;
 use super::tf::TransferFunction;
@@ -117,6 +117,7 @@ impl<'a> RayMarcher<'a> {
         let mut acc = [[0.0f32; L]; 4];
         while p.any() {
             let (u, c, t) = p.sample(f);
+            f.prefetch(&c, &p.ahead(PREFETCH));
             let vis = f.visible(&c);
             let mut live = [0u32; L];
             for l in 0..L {

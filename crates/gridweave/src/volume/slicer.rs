@@ -3,7 +3,7 @@ use super::camera::{Camera, Projection};
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
-use super::lanes::{any, over, scale, Lanes, PacketFn, LANES};
+use super::lanes::{any, over, scale, Lanes, PacketFn, LANES, PREFETCH};
 use super::occupancy::{BlockRanges, Occupancy};
 use super::options::Compositing;
 use super::tf::TransferFunction;
@@ -131,6 +131,7 @@ impl<'a> Slicer<'a> {
         let mut acc = [[0.0f32; L]; 4];
         while p.any() {
             let (u, c, t) = p.sample(f);
+            f.prefetch(&c, &p.ahead(PREFETCH));
             let vis = f.visible(&c);
             let mut live = [0u32; L];
             for l in 0..L {
