@@ -19,6 +19,7 @@ import pytest
 import gridweave
 from gridweave import patterns, volume
 from gridweave.cli import main
+from gridweave.lights import radiosity
 
 #: The promise: a signal is honoured within half a second.
 PROMPT = 0.5
@@ -59,6 +60,8 @@ LONG_CALLS = {
     "exact reference": lambda: gridweave.reference("rings", (4096, 4096)),
     "volume": lambda: volume.render_volume(volume.load_volume("mlobb:64"), planes=4096, size=(2048, 2048)),
     "pattern": lambda: patterns.generate("fpo", 1 << 16),
+    "lit render": lambda: gridweave.render("soft-shadows", spp=64, pattern="sobol", size=(2048, 2048)),
+    "radiosity": lambda: radiosity("cornell", vpls=4096, method="all", filter="none", size=(2048, 2048)),
 }
 
 
@@ -83,6 +86,17 @@ def test_progress_counts_up_to_a_fixed_total() -> None:
     assert done == sorted(done)
     assert len(totals) == 1 and totals.pop() > 0
     assert all(d <= t for d, t in seen)
+
+
+def test_radiosity_counts_its_vpls() -> None:
+    seen: list[tuple[int, int]] = []
+    # all 1024 VPLs in every pixel: well over two progress periods (50 ms) on any machine
+    radiosity("cornell", vpls=1024, method="all", filter="none", size=(256, 256),
+              progress=lambda d, t: seen.append((d, t)))
+    assert len(seen) >= 2
+    done = [d for d, _ in seen]
+    assert done == sorted(done)
+    assert {t for _, t in seen} == {1024}
 
 
 def test_a_failing_progress_callback_stops_the_render() -> None:

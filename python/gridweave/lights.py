@@ -18,7 +18,7 @@ import numpy as np
 from gridweave import _native
 from gridweave.errors import FormatError, UsageError
 from gridweave.layout import parse_size
-from gridweave.render import Scene
+from gridweave.render import Progress, Scene
 
 #: The instant-radiosity methods: every pixel all N VPLs, every pixel the same N/tile^2,
 #: or pixel class c the c-th of tile^2 subsets of the N VPLs.
@@ -76,6 +76,7 @@ def radiosity(
     size: tuple[int, int] | str = (512, 512),
     seed: int = 0,
     clamp: float = DEFAULT_CLAMP,
+    progress: Progress | None = None,
 ) -> np.ndarray:
     """Instant radiosity of a lit scene: ``(H, W, 4)`` float32 linear RGBA.
 
@@ -86,7 +87,9 @@ def radiosity(
     "discontinuity"`` then averages irradiance over the ``tile x tile`` neighbourhood where
     depth and normal agree. ``clamp`` floors the distance in the geometry term at that
     fraction of the scene's diagonal (0: unclamped; the clamp removes the bright spots near
-    VPLs at the cost of some missing light in corners).
+    VPLs at the cost of some missing light in corners). ``progress(done, total)``, if given,
+    is called about every 50 ms with the VPLs done; Ctrl-C stops the render promptly
+    (``KeyboardInterrupt``).
 
     Examples
     --------
@@ -108,7 +111,7 @@ def radiosity(
     w, h = parse_size(size)
     try:
         return _native.radiosity_image(s.native, int(vpls), int(tile), method, filter == "discontinuity",
-                                       (w, h), int(seed), c)
+                                       (w, h), int(seed), c, progress=progress)
     except FormatError:
         raise
     except ValueError as e:

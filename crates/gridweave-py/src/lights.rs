@@ -1,5 +1,7 @@
-//! Lights: area-light scenes' parameters and instant radiosity renders.
+//! Lights: area-light scenes' parameters and instant radiosity renders (watched: Ctrl-C
+//! stops them, a callback sees their progress).
 use crate::raster::PyScene;
+use crate::watched::watched;
 use crate::{count, to_py};
 use gridweave::lights::{self, RadiosityMethod, RadiosityOptions};
 use numpy::{IntoPyArray, PyArray3, PyArrayMethods};
@@ -38,7 +40,7 @@ fn polygon_irradiance(
 }
 
 #[pyfunction]
-#[pyo3(signature = (scene, vpls, tile, method, filter, size, seed, clamp, shadow_res=None))]
+#[pyo3(signature = (scene, vpls, tile, method, filter, size, seed, clamp, shadow_res=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn radiosity_image<'py>(
     py: Python<'py>,
@@ -51,6 +53,7 @@ fn radiosity_image<'py>(
     seed: u64,
     clamp: f64,
     shadow_res: Option<i64>,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let o = RadiosityOptions {
         vpls: count("the number of VPLs", vpls, 1)?,
@@ -65,7 +68,8 @@ fn radiosity_image<'py>(
             .transpose()?,
     };
     let s = scene.inner.clone();
-    let img = py.detach(|| lights::radiosity(&s, &o)).map_err(to_py)?;
+    let img = watched(py, progress.as_ref(), |w| lights::radiosity_watched(&s, &o, w))?
+        .map_err(to_py)?;
     img.into_pyarray(py).reshape([o.size[1], o.size[0], 4])
 }
 

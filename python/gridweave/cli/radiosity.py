@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from gridweave.cli.progress import status
+from gridweave.cli.progress import NativeBar, status
 from gridweave.errors import UsageError
 from gridweave.lights import DEFAULT_CLAMP, RADIOSITY_FILTERS, RADIOSITY_METHODS
 
@@ -63,13 +63,15 @@ def run(args: argparse.Namespace) -> int:
     kw = dict(vpls=args.vpls, tile=args.tile, size=args.size, seed=args.seed, clamp=args.clamp)
     status(f"radiosity of {scene.name} ({args.method}, {args.vpls} VPLs, tile {args.tile}, {args.size})", args.quiet)
     t0 = time.perf_counter()
-    img = radiosity(scene, method=args.method, filter=args.filter, **kw)
+    with NativeBar("radiosity", args.quiet) as bar:
+        img = radiosity(scene, method=args.method, filter=args.filter, progress=bar, **kw)
     seconds = time.perf_counter() - t0
     info: dict[str, Any] | None = None
     if args.metrics:
         status("computing the 'all' image", args.quiet)
         t1 = time.perf_counter()
-        ref = radiosity(scene, method="all", filter="none", **kw)
+        with NativeBar("all VPLs", args.quiet) as bar:
+            ref = radiosity(scene, method="all", filter="none", progress=bar, **kw)
         info = {
             "scene": scene.name, "method": args.method, "vpls": args.vpls, "tile": args.tile,
             "filter": args.filter, "size": [img.shape[1], img.shape[0]], "seed": args.seed, "clamp": args.clamp,
