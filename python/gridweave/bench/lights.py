@@ -4,8 +4,8 @@
   discontinuity filter against every pixel shading all 256 VPLs; the speed-up and the visible
   RMSE of the interleaved image against the ``all`` image.
 - Soft shadows on ``soft-shadows`` at 16 light samples per pixel (512 x 512, Sobol' bases):
-  interleaved (4 x 4 tile, 256 shadow maps at the grids' resolution) against the accumulation
-  buffer (16 shadow maps at the image's).
+  interleaved (4 x 4 tile: 256 grids, 256 shadow maps of 4 texels per grid sample) against the
+  accumulation buffer (16 grids, 16 shadow maps of 4 texels per pixel).
 
 Each case is timed as the best of ``repeat`` rounds, the cases of a round one after the other.
 """
@@ -30,7 +30,7 @@ def lights_bench(quick: bool = False, repeat: int | None = None) -> dict[str, An
     ['radiosity all', 'radiosity interleaved+filter']
     """
     size = (96, 96) if quick else (512, 512)
-    rounds = repeat if repeat is not None else (1 if quick else 2)
+    rounds = repeat if repeat is not None else (1 if quick else 3)
     rad = best_times({
         "all": lambda: radiosity("cornell", vpls=256, tile=4, method="all", filter="none", size=size),
         "interleaved": lambda: radiosity("cornell", vpls=256, tile=4, method="interleaved", size=size),
