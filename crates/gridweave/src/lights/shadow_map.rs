@@ -318,8 +318,8 @@ impl ShadowMap {
         let f = &self.faces[k];
         let (tx, ty) = (dot(v, f.r) / z, dot(v, f.d) / z);
         let (u, w) = ((tx - f.x0) * f.sx, (ty - f.y0) * f.sy);
-        if !self.whole && !(u >= -0.5 && u < f.w as f64 + 0.5 && w >= -0.5 && w < f.h as f64 + 0.5)
-        {
+        let inside = (-0.5..f.w as f64 + 0.5).contains(&u) && (-0.5..f.h as f64 + 0.5).contains(&w);
+        if !(self.whole || inside) {
             return None;
         }
         let i = (u.floor().max(0.0) as usize).min(f.w - 1);
