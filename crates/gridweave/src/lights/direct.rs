@@ -34,6 +34,13 @@ pub fn shadow_texels(samples: usize) -> usize {
     ((samples as f64 * TEXELS_PER_SAMPLE).round() as usize).max(MIN_TEXELS)
 }
 
+/// The receivers a light sample's fitted shadow map covers for images of `size`: the parts
+/// of the lit `scene`'s shaded triangles inside the camera's view (convex polygons).
+pub fn receivers(scene: &Scene, size: [usize; 2]) -> Vec<Vec<[f64; 3]>> {
+    let tris = world_triangles(scene);
+    Primary::new(scene, size).receivers(&tris, size)
+}
+
 /// The light sample (s, t) of a grid or sample: pattern dimensions 2 and 3 (the centre of
 /// the light when absent).
 #[inline]

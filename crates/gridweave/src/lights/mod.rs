@@ -5,8 +5,9 @@
 //! Lit scenes are static 3-D scenes seen through a pinhole camera; their shaded objects are
 //! Lambertian with their colour as albedo. A render's basis pattern is 4-D: (x, y) and the
 //! light sample (s, t) on the parallelogram. Grids use shadow maps rasterized with the
-//! project's scan converter; single samples (the independent method, the references, the
-//! light paths) cast rays through a bounding volume hierarchy.
+//! project's scan converter (a frustum fitted to the visible receivers per light sample, a
+//! hemicube per VPL), sized by the samples they shade; single samples (the independent
+//! method, the references, the light paths) cast rays through a bounding volume hierarchy.
 mod area;
 mod bvh;
 pub(crate) mod camera;
@@ -22,7 +23,8 @@ mod vpl;
 pub use area::{polygon_irradiance, AreaLight, MAX_RADIANCE};
 pub use bvh::{Bvh, Hit};
 pub use direct::{
-    lit_reference, render_lit, shadow_texels, LitGridRaster, LitSampleRaster, TEXELS_PER_SAMPLE,
+    lit_reference, receivers, render_lit, shadow_texels, LitGridRaster, LitSampleRaster,
+    TEXELS_PER_SAMPLE,
 };
 pub use discontinuity::DiscontinuityFilter;
 pub use geometry::{world_triangles, WorldTriangle};
@@ -31,7 +33,7 @@ pub use radiosity::{
     MAX_TILE,
 };
 pub use scenes::{cornell as cornell_scene, soft_shadows as soft_shadows_scene};
-pub use shadow_map::{ShadowMap, BIAS_TEXELS, MAX_SLOPE, MAX_TAN};
+pub use shadow_map::{MapFace, ShadowMap, BIAS_TEXELS, MAX_SLOPE, MAX_TAN};
 pub use vpl::{generate as generate_vpls, Vpl, MAX_VPLS};
 
 #[cfg(test)]

@@ -112,6 +112,31 @@ impl Face {
     }
 }
 
+/// The frame of one face of a shadow map, for another backend that renders and reads the
+/// same map: texel (i, j) covers the directions `forward + x·right + y·down` with
+/// x ∈ x0 + [i, i + 1) / sx and y ∈ y0 + [j, j + 1) / sy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapFace {
+    /// Axis.
+    pub forward: [f64; 3],
+    /// Direction of growing columns.
+    pub right: [f64; 3],
+    /// Direction of growing rows.
+    pub down: [f64; 3],
+    /// Tangent x of the window's left edge.
+    pub x0: f64,
+    /// Tangent y of the window's top edge.
+    pub y0: f64,
+    /// Texels per tangent unit in x.
+    pub sx: f64,
+    /// Texels per tangent unit in y.
+    pub sy: f64,
+    /// Columns.
+    pub w: usize,
+    /// Rows.
+    pub h: usize,
+}
+
 /// The depth map of a point light.
 #[derive(Clone, Debug)]
 pub struct ShadowMap {
@@ -266,6 +291,25 @@ impl ShadowMap {
             whole: false,
             faces,
         }
+    }
+
+    /// The frames of the faces (a fitted map of `tris = &[]` gives the frame without
+    /// rasterizing anything).
+    pub fn faces(&self) -> Vec<MapFace> {
+        self.faces
+            .iter()
+            .map(|f| MapFace {
+                forward: f.f,
+                right: f.r,
+                down: f.d,
+                x0: f.x0,
+                y0: f.y0,
+                sx: f.sx,
+                sy: f.sy,
+                w: f.w,
+                h: f.h,
+            })
+            .collect()
     }
 
     /// Texels per side of the largest face (`w.max(h)`), 0 for an empty map.

@@ -503,3 +503,37 @@ fn bad_lights_and_counts_are_refused() {
     s.objects[0].motion.translate = [0.1, 0.0, 0.0];
     assert!(s.validate().is_err());
 }
+
+#[test]
+fn a_fitted_map_covers_the_visible_receivers_and_exposes_its_frame() {
+    let scene = builtin("soft-shadows").unwrap();
+    let l = scene.area_light.clone().unwrap();
+    let tris = world_triangles(&scene);
+    let size = [64, 48];
+    let rec = receivers(&scene, size);
+    assert!(!rec.is_empty());
+    let y = l.point(0.7, 0.2);
+    let texels = shadow_texels(size[0] * size[1]);
+    let map = ShadowMap::fitted(&tris, y, l.normal(), &rec, texels, 1e-3);
+    // the frame alone (no triangles) is the same frame
+    let frame = ShadowMap::fitted(&[], y, l.normal(), &rec, texels, 1e-3).faces();
+    assert_eq!(map.faces(), frame);
+    let f = frame[0];
+    assert!(f.w * f.h <= texels * 11 / 10 && f.w * f.h >= texels * 9 / 10);
+    // every receiver vertex in front of the light within MAX_TAN lies in the window, and
+    // the map answers for it
+    let mut inside = 0;
+    for p in rec.iter().flatten() {
+        let v = sub(*p, y);
+        let z = dot(v, f.forward);
+        let (tx, ty) = (dot(v, f.right) / z, dot(v, f.down) / z);
+        if z <= 1e-3 || tx.abs() > MAX_TAN || ty.abs() > MAX_TAN {
+            continue;
+        }
+        inside += 1;
+        let (u, w) = ((tx - f.x0) * f.sx, (ty - f.y0) * f.sy);
+        assert!(u > -1e-6 && u < f.w as f64 + 1e-6 && w > -1e-6 && w < f.h as f64 + 1e-6);
+        assert!(map.visible(*p, l.normal().map(|c| -c)).is_some());
+    }
+    assert!(inside > 10, "{inside} receiver vertices in the window");
+}
