@@ -15,6 +15,7 @@
 use super::fixed::{snap, Setup, SUBPIXEL};
 use super::grid::{cover_rows, setups, time_lens, Binned, Rows};
 use super::scene::Scene;
+use super::tile_rows::{band_tile_rows, ClassGrid, Passes, PixelBox, RowScratch, TileRows};
 use crate::error::{invalid, Result};
 use crate::layout::{Grid, Layout};
 use crate::watch::Watch;
@@ -25,6 +26,9 @@ use rayon::prelude::*;
 const BAND_BYTES: usize = 256 << 10;
 /// Grids of a moving or thin-lens scene set up at once (each has its own triangles).
 const SETUP_BATCH: usize = 16;
+/// Largest size of the passes' sample positions ([`Passes`]) before the per-grid path is
+/// taken instead.
+const PASS_BYTES: usize = 64 << 20;
 
 /// Where one grid's samples are and which pixels they fall into.
 struct GridGeo {
@@ -350,6 +354,12 @@ pub fn render_bands_watched(
     let geos: Vec<GridGeo> = grids.par_iter().map(GridGeo::new).collect();
     let groups = count_groups(&geos, w, h);
     let moving = scene.has_motion() || scene.has_lens();
+    if !moving && flat {
+        if let Some(out) = render_tile_rows(scene, &geos, &groups, [w, h], band_rows, path, watch)?
+        {
+            return Ok(out);
+        }
+    }
     let fixed = (!moving)
         .then(|| Triangles::new(setups(scene, [w, h], 0.5, [0.5, 0.5]), bg, band_rows, bands));
     let batch = if moving { SETUP_BATCH } else { 4 * SETUP_BATCH };
@@ -442,4 +452,116 @@ pub fn render_bands_watched(
             })?;
     }
     Ok(out)
+}
+
+/// The spacing (mx, my) when every grid with samples has whole-pixel spacing and puts sample
+/// (a, b) into pixel (first + a·mx, first + b·my) exactly.
+fn whole_pixel_spacing(geos: &[GridGeo]) -> Option<(usize, usize)> {
+    let whole = |v: &[u32]| -> Option<(usize, Option<usize>)> {
+        match v {
+            [] => None,
+            [c] => Some((*c as usize, None)),
+            [c0, c1, ..] => {
+                let step = c1.checked_sub(*c0).filter(|&s| s > 0)?;
+                (v.iter()
+                    .enumerate()
+                    .all(|(a, &c)| c == c0 + a as u32 * step))
+                .then_some((*c0 as usize, Some(step as usize)))
+            }
+        }
+    };
+    let (mut mx, mut my) = (None, None);
+    for geo in geos
+        .iter()
+        .filter(|g| !g.cols.is_empty() && !g.rows.is_empty())
+    {
+        for (step, m) in [
+            (whole(&geo.cols)?.1, &mut mx),
+            (whole(&geo.rows)?.1, &mut my),
+        ] {
+            match (step, *m) {
+                (Some(s), None) => *m = Some(s),
+                (Some(s), Some(t)) if s != t => return None,
+                _ => {}
+            }
+        }
+    }
+    // grids of a single column or row: any spacing wider than the image
+    let big = geos.iter().map(|g| g.cols.len().max(g.rows.len())).max()? + 1;
+    let (mx, my) = (mx.unwrap_or(big), my.unwrap_or(big));
+    // one sample per pixel and pass
+    (mx >= 1 && my >= 1).then_some((mx, my))
+}
+
+/// The fused renderer for tiles of whole pixels in static 2-D scenes: full-resolution rows
+/// ([`super::tile_rows`]). None when the layout is not of that kind (or its passes would
+/// need more than [`PASS_BYTES`]).
+fn render_tile_rows(
+    scene: &Scene,
+    geos: &[GridGeo],
+    groups: &[CountGroup],
+    [w, h]: [usize; 2],
+    band_rows: usize,
+    path: SimdPath,
+    watch: &Watch,
+) -> Result<Option<Vec<f32>>> {
+    let Some((mx, my)) = whole_pixel_spacing(geos) else {
+        return Ok(None);
+    };
+    let used: Vec<&GridGeo> = geos
+        .iter()
+        .filter(|g| !g.cols.is_empty() && !g.rows.is_empty())
+        .collect();
+    let first = |g: &GridGeo| [g.cols[0] as usize, g.rows[0] as usize];
+    let n_passes = Passes::count(used.iter().map(|g| first(g)), mx, my);
+    if n_passes.saturating_mul(w).saturating_mul(8) > PASS_BYTES {
+        return Ok(None);
+    }
+    let class_grids: Vec<ClassGrid> = used
+        .iter()
+        .map(|g| ClassGrid {
+            first: first(g),
+            xf: &g.xf,
+            yf: &g.yf,
+        })
+        .collect();
+    let passes = Passes::new(&class_grids, mx, my, w);
+    let bands = h.div_ceil(band_rows);
+    let tris = Triangles::new(
+        setups(scene, [w, h], 0.5, [0.5, 0.5]),
+        scene.background,
+        band_rows,
+        bands,
+    );
+    let boxes: Vec<PixelBox> = tris.setups.iter().map(|s| PixelBox::new(s, w, h)).collect();
+    let mut palette = tris.palette.clone();
+    palette.push(Rgba([0.0; 4]));
+    let tr = TileRows {
+        passes: &passes,
+        tris: &tris.setups,
+        boxes: &boxes,
+        palette: &palette,
+    };
+    let mut out = vec![0.0f32; w * h * 4];
+    watch.add_work(bands as u64);
+    out.par_chunks_mut(band_rows * w * 4)
+        .enumerate()
+        .try_for_each_init(RowScratch::default, |sc, (k, band)| -> Result<()> {
+            watch.check()?;
+            crate::wide_dispatch!(
+                path,
+                (
+                    tr: &TileRows = &tr,
+                    bin: &[u32] = &tris.bins[k],
+                    j0: usize = k * band_rows,
+                    out: &mut [f32] = band,
+                    sc: &mut RowScratch = sc,
+                ) -> () {
+                    band_tile_rows(tr, bin, j0, out, sc)
+                }
+            );
+            finish_band(band, k * band_rows, w, groups);
+            watch.advance(1)
+        })?;
+    Ok(Some(out))
 }

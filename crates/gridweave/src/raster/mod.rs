@@ -18,6 +18,7 @@ mod reference;
 mod render;
 mod sample;
 mod scene;
+mod tile_rows;
 
 pub use band::{render_bands, render_bands_watched};
 pub use builtin::{builtin, BUILTINS};

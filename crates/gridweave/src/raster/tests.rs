@@ -579,19 +579,30 @@ fn fused_bands_equal_the_grid_image_path_on_every_builtin_scene() {
         let scene = builtin(name).unwrap();
         let dims = scene.sample_dims();
         let size = [61 + 7 * (i % 3), 45 + 5 * (i % 2)];
+        // tiles of whole pixels (2, 3: not a divisor of the lane count, 4 with the basis made
+        // for interleaving, whose pixels all get the same count) run as full-resolution
+        // passes in static 2-D scenes; blue noise leaves some pixels of a tile fewer samples
         let cases = [
-            (Method::Interleaved, 4, 2.0),
-            (Method::Interleaved, 3, 1.7),
-            (Method::Accumulation, 4, 1.0),
+            (Method::Interleaved, PatternKind::BlueNoise, 4, 2.0, size),
+            (Method::Interleaved, PatternKind::BlueNoise, 3, 1.7, size),
+            (Method::Accumulation, PatternKind::BlueNoise, 4, 1.0, size),
+            (Method::Interleaved, PatternKind::BlueNoise, 2, 3.0, size),
+            (
+                Method::Interleaved,
+                PatternKind::InterleavedBn,
+                2,
+                4.0,
+                size,
+            ),
+            (Method::Interleaved, PatternKind::BlueNoise, 2, 2.0, [5, 3]),
         ];
-        for (method, spp, tile) in cases {
-            let layout =
-                Layout::for_method(method, PatternKind::BlueNoise, spp, dims, tile, size, 7)
-                    .unwrap();
+        for (method, kind, spp, tile, size) in cases {
+            let layout = Layout::for_method(method, kind, spp, dims, tile, size, 7).unwrap();
             let want = grid_image_render(&scene, &layout);
             let path = paths[(i + spp) % paths.len()];
             let got = render_bands(&scene, &layout, path).unwrap();
-            assert_bits_equal(&got, &want, &format!("{name} {method} tile {tile} {path}"));
+            let what = format!("{name} {method} {kind} tile {tile} {size:?} {path}");
+            assert_bits_equal(&got, &want, &what);
         }
     }
 }

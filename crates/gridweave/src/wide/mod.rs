@@ -159,6 +159,16 @@ impl F64x8 {
         F64x8(v)
     }
 
+    /// Lane-wise `self · m + c` with a lane vector `c`, as two IEEE operations (never fused).
+    #[inline(always)]
+    pub fn mul_add_lanes(self, m: f64, c: F64x8) -> Self {
+        let mut v = self.0;
+        for (x, &y) in v.iter_mut().zip(&c.0) {
+            *x = *x * m + y;
+        }
+        F64x8(v)
+    }
+
     /// All-ones in the lanes where `self > 0`.
     #[inline(always)]
     pub fn positive(self) -> U32x8 {
