@@ -36,9 +36,12 @@ pub(super) struct ClassGrid<'a> {
 struct Pass {
     /// Per column class: (pixel row of the grid's first row, its rows' fixed-point y).
     grids: Vec<Option<(usize, Vec<f64>)>>,
-    /// Fixed-point x of the pass's sample in each pixel column (a point inside the pixel
-    /// where the pass has none: see `holes`).
+    /// Fixed-point x of the pass's sample in each pixel column, padded to whole 8-lane
+    /// chunks (a point inside the pixel where the pass has none: see `holes`).
     xs: Vec<f64>,
+    /// `xs[i] = 256 (i − l) + xoff[l]` for the lane l = i mod 8 of every chunk, when that
+    /// holds exactly (mx divides the lane count and the snapped offsets repeat).
+    xoff: Option<F64x8>,
     /// Pixel columns without a sample in this pass.
     holes: Vec<u32>,
 }
@@ -66,8 +69,9 @@ impl Passes {
                 let n = cls.iter().map(Vec::len).max().unwrap_or(0);
                 (0..n)
                     .map(|k| {
-                        let mut xs: Vec<f64> =
-                            (0..w).map(|i| (i as f64 + 0.5) * SUBPIXEL).collect();
+                        let mut xs: Vec<f64> = (0..padded(w))
+                            .map(|i| (i as f64 + 0.5) * SUBPIXEL)
+                            .collect();
                         let mut have = vec![false; w];
                         let grids = cls
                             .iter()
@@ -83,7 +87,13 @@ impl Passes {
                             })
                             .collect();
                         let holes = (0..w as u32).filter(|&i| !have[i as usize]).collect();
-                        Pass { grids, xs, holes }
+                        let xoff = periodic_x(&xs, &have, mx);
+                        Pass {
+                            grids,
+                            xs,
+                            xoff,
+                            holes,
+                        }
                     })
                     .collect()
             })
@@ -104,6 +114,40 @@ impl Passes {
         }
         n.iter().map(|c| c.iter().max().copied().unwrap_or(0)).sum()
     }
+}
+
+/// `n` rounded up to whole 8-lane chunks.
+fn padded(n: usize) -> usize {
+    n.div_ceil(F64x8::LANES) * F64x8::LANES
+}
+
+/// The lane offsets `xoff` with `xs[i] = 256 (i − l) + xoff[l]` (l = i mod 8) at every
+/// sampled pixel, if there are such (the pixels without a sample may differ).
+fn periodic_x(xs: &[f64], have: &[bool], mx: usize) -> Option<F64x8> {
+    const L: usize = F64x8::LANES;
+    if L % mx != 0 {
+        return None;
+    }
+    let mut off = [f64::NAN; L];
+    for (i, (&x, &h)) in xs.iter().zip(have).enumerate() {
+        if !h {
+            continue;
+        }
+        let d = x - (i - i % L) as f64 * SUBPIXEL;
+        let l = i % L;
+        if off[l].is_nan() {
+            off[l] = d;
+        } else if off[l] != d {
+            return None;
+        }
+    }
+    // lanes of a class without samples: any point of their pixel
+    for (l, o) in off.iter_mut().enumerate() {
+        if o.is_nan() {
+            *o = (l as f64 + 0.5) * SUBPIXEL;
+        }
+    }
+    Some(F64x8(off))
 }
 
 /// A triangle's pixel box: columns `c0..c1`, rows `r0..r1` (may hold pixels it misses).
@@ -156,6 +200,72 @@ pub(super) struct RowScratch {
     missing: Vec<usize>,
 }
 
+/// The samples of one pixel row of a pass, eight lanes at a time (chunks start at multiples
+/// of 8).
+trait RowSamples {
+    /// What a triangle precomputes for the row.
+    type Edges;
+    fn edges(&self, s: &Setup) -> Self::Edges;
+    /// All-ones in the lanes of chunk `i..i + 8` inside `s` (exact edge tests).
+    fn inside(&self, s: &Setup, e: &Self::Edges, i: usize) -> U32x8;
+}
+
+/// Samples whose x repeat with the lanes ([`Pass::xoff`]) and whose y repeat with the column
+/// classes (mx divides 8): E_k = a_k · 256 i + (a_k · xoff + b_k · y + c_k), one addition per
+/// lane and edge (all integers, exact).
+struct Periodic {
+    xoff: F64x8,
+    y: F64x8,
+}
+
+impl RowSamples for Periodic {
+    type Edges = [F64x8; 3];
+    #[inline(always)]
+    fn edges(&self, s: &Setup) -> [F64x8; 3] {
+        [0, 1, 2].map(|k| {
+            self.xoff
+                .mul_add_lanes(s.a[k], self.y.mul_add(s.b[k], s.c[k]))
+        })
+    }
+    #[inline(always)]
+    fn inside(&self, s: &Setup, e: &[F64x8; 3], i: usize) -> U32x8 {
+        let x = (i as f64) * SUBPIXEL;
+        e[0].add(s.a[0] * x)
+            .positive()
+            .and(e[1].add(s.a[1] * x).positive())
+            .and(e[2].add(s.a[2] * x).positive())
+    }
+}
+
+/// Any samples: x listed per pixel, y per column class (`yrep[c]` for c in 0..mx + 8 is the
+/// y of class c mod mx).
+struct Listed<'a> {
+    xs: &'a [f64],
+    yrep: &'a [f64],
+    mx: usize,
+}
+
+impl RowSamples for Listed<'_> {
+    type Edges = ();
+    #[inline(always)]
+    fn edges(&self, _: &Setup) {}
+    #[inline(always)]
+    fn inside(&self, s: &Setup, _: &(), i: usize) -> U32x8 {
+        let x = F64x8::load(&self.xs[i..]);
+        let y = F64x8::load(&self.yrep[class_of(i, self.mx)..]);
+        x.mul_add_lanes(s.a[0], y.mul_add(s.b[0], s.c[0]))
+            .positive()
+            .and(
+                x.mul_add_lanes(s.a[1], y.mul_add(s.b[1], s.c[1]))
+                    .positive(),
+            )
+            .and(
+                x.mul_add_lanes(s.a[2], y.mul_add(s.b[2], s.c[2]))
+                    .positive(),
+            )
+    }
+}
+
 /// `i mod m` (a mask for the usual powers of two).
 #[inline(always)]
 fn class_of(i: usize, m: usize) -> usize {
@@ -167,80 +277,43 @@ fn class_of(i: usize, m: usize) -> usize {
 }
 
 /// Sets `idx[i] = t` for the samples of `lo..hi` inside `s`, and possibly for other samples
-/// of the row inside `s`: the tests are exact, so eight-lane chunks may reach past `lo..hi`
-/// (anywhere in the row) to avoid scalar remainders. The sample of pixel i is at (`xs[i]`,
-/// `yrep[i mod mx]`); `yrep` repeats the mx class values so that eight consecutive lanes read
-/// one slice.
+/// of the row inside `s`: the tests are exact, so the eight-lane chunks start at multiples of 8
+/// and may reach past `lo..hi` (rows are padded to whole chunks).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn test_lanes(
+fn test_lanes<R: RowSamples>(
+    r: &R,
     s: &Setup,
+    e: &R::Edges,
     t: u32,
-    xs: &[f64],
-    yrep: &[f64],
-    mx: usize,
     lo: usize,
     hi: usize,
     idx: &mut [u32],
 ) {
     const L: usize = F64x8::LANES;
-    if lo >= hi {
-        return;
-    }
-    let w = xs.len();
-    if w < L {
-        for i in lo..hi {
-            let (x, y) = (xs[i], yrep[class_of(i, mx)]);
-            if (0..3).all(|k| s.a[k] * x + (s.b[k] * y + s.c[k]) > 0.0) {
-                idx[i] = t;
-            }
-        }
-        return;
-    }
-    let mut i = lo.min(w - L);
-    loop {
-        let o = class_of(i, mx);
-        let x = F64x8::load(&xs[i..]);
-        let y = F64x8::load(&yrep[o..]);
-        let m = x
-            .mul_add_lanes(s.a[0], y.mul_add(s.b[0], s.c[0]))
-            .positive()
-            .and(
-                x.mul_add_lanes(s.a[1], y.mul_add(s.b[1], s.c[1]))
-                    .positive(),
-            )
-            .and(
-                x.mul_add_lanes(s.a[2], y.mul_add(s.b[2], s.c[2]))
-                    .positive(),
-            );
+    let mut i = lo - lo % L;
+    while i < hi {
         let slot = &mut idx[i..i + L];
-        m.select(t, U32x8::load(slot)).store(slot);
-        if i + L >= hi {
-            break;
-        }
-        // the last chunk ends at hi (or the row's end)
-        i = (i + L).min(hi.max(L) - L).min(w - L);
+        r.inside(s, e, i).select(t, U32x8::load(slot)).store(slot);
+        i += L;
     }
 }
 
 /// Writes the owner of every sample of one pixel row and pass to `idx` (entries no triangle
-/// covers keep their value), triangles in `active` order (painter's order).
+/// covers keep their value), triangles in `active` order (painter's order); `ymin`, `ymax`:
+/// the smallest and largest y of the row's samples.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn cover_row(
+fn cover_row<R: RowSamples>(
     tr: &TileRows,
     active: &[u32],
-    xs: &[f64],
-    yrep: &[f64],
+    r: &R,
     ymin: f64,
     ymax: f64,
-    mx: usize,
     idx: &mut [u32],
 ) {
     for &t in active {
         let (s, bx) = (&tr.tris[t as usize], tr.boxes[t as usize]);
         if bx.c1 - bx.c0 <= NARROW {
-            test_lanes(s, t, xs, yrep, mx, bx.c0, bx.c1, idx);
+            test_lanes(r, s, &r.edges(s), t, bx.c0, bx.c1, idx);
             continue;
         }
         // [lo, hi): holds every sample inside for some class; [ilo, ihi): only samples
@@ -280,12 +353,13 @@ fn cover_row(
         let (lo, hi) = (lo as usize, hi as usize);
         let (ilo, ihi) = (ilo.clamp(c0, c1) as usize, ihi.clamp(c0, c1) as usize);
         let (ilo, ihi) = (ilo.max(lo), ihi.min(hi));
+        let e = r.edges(s);
         if ilo < ihi {
-            test_lanes(s, t, xs, yrep, mx, lo, ilo, idx);
+            test_lanes(r, s, &e, t, lo, ilo, idx);
             idx[ilo..ihi].fill(t);
-            test_lanes(s, t, xs, yrep, mx, ihi, hi, idx);
+            test_lanes(r, s, &e, t, ihi, hi, idx);
         } else {
-            test_lanes(s, t, xs, yrep, mx, lo, hi, idx);
+            test_lanes(r, s, &e, t, lo, hi, idx);
         }
     }
 }
@@ -338,17 +412,22 @@ pub(super) fn band_tile_rows(
                 sc.yrep.push(sc.yrep[q % mx]);
             }
             sc.idx.clear();
-            sc.idx.resize(w, bg);
-            cover_row(
-                tr,
-                &sc.active,
-                &pass.xs,
-                &sc.yrep,
-                ymin,
-                ymax,
-                mx,
-                &mut sc.idx,
-            );
+            sc.idx.resize(pass.xs.len(), bg);
+            match pass.xoff {
+                Some(xoff) => {
+                    let y = F64x8::load(&sc.yrep);
+                    let r = Periodic { xoff, y };
+                    cover_row(tr, &sc.active, &r, ymin, ymax, &mut sc.idx);
+                }
+                None => {
+                    let r = Listed {
+                        xs: &pass.xs,
+                        yrep: &sc.yrep,
+                        mx,
+                    };
+                    cover_row(tr, &sc.active, &r, ymin, ymax, &mut sc.idx);
+                }
+            }
             for &i in &pass.holes {
                 sc.idx[i as usize] = zero;
             }
@@ -357,7 +436,7 @@ pub(super) fn band_tile_rows(
                     sc.idx[i] = zero;
                 }
             }
-            add_indexed(dst, 0, 1, &sc.idx, tr.palette);
+            add_indexed(dst, 0, 1, &sc.idx[..w], tr.palette);
         }
     }
 }

@@ -169,6 +169,16 @@ impl F64x8 {
         F64x8(v)
     }
 
+    /// Lane-wise `self + c`.
+    #[inline(always)]
+    pub fn add(self, c: f64) -> Self {
+        let mut v = self.0;
+        for x in &mut v {
+            *x += c;
+        }
+        F64x8(v)
+    }
+
     /// All-ones in the lanes where `self > 0`.
     #[inline(always)]
     pub fn positive(self) -> U32x8 {
