@@ -125,7 +125,7 @@ fn padded(n: usize) -> usize {
 /// sampled pixel, if there are such (the pixels without a sample may differ).
 fn periodic_x(xs: &[f64], have: &[bool], mx: usize) -> Option<F64x8> {
     const L: usize = F64x8::LANES;
-    if L % mx != 0 {
+    if !L.is_multiple_of(mx) {
         return None;
     }
     let mut off = [f64::NAN; L];
@@ -230,10 +230,10 @@ impl RowSamples for Periodic {
     #[inline(always)]
     fn inside(&self, s: &Setup, e: &[F64x8; 3], i: usize) -> U32x8 {
         let x = (i as f64) * SUBPIXEL;
-        e[0].add(s.a[0] * x)
+        e[0].add_splat(s.a[0] * x)
             .positive()
-            .and(e[1].add(s.a[1] * x).positive())
-            .and(e[2].add(s.a[2] * x).positive())
+            .and(e[1].add_splat(s.a[1] * x).positive())
+            .and(e[2].add_splat(s.a[2] * x).positive())
     }
 }
 

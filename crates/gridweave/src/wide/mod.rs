@@ -171,7 +171,7 @@ impl F64x8 {
 
     /// Lane-wise `self + c`.
     #[inline(always)]
-    pub fn add(self, c: f64) -> Self {
+    pub fn add_splat(self, c: f64) -> Self {
         let mut v = self.0;
         for x in &mut v {
             *x += c;
