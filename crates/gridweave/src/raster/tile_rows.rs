@@ -222,10 +222,13 @@ impl RowSamples for Periodic {
     type Edges = [F64x8; 3];
     #[inline(always)]
     fn edges(&self, s: &Setup) -> [F64x8; 3] {
-        [0, 1, 2].map(|k| {
-            self.xoff
-                .mul_add_lanes(s.a[k], self.y.mul_add(s.b[k], s.c[k]))
-        })
+        // written out: the closure of an array map is not inlined into the SIMD build
+        let (x, y) = (self.xoff, self.y);
+        [
+            x.mul_add_lanes(s.a[0], y.mul_add(s.b[0], s.c[0])),
+            x.mul_add_lanes(s.a[1], y.mul_add(s.b[1], s.c[1])),
+            x.mul_add_lanes(s.a[2], y.mul_add(s.b[2], s.c[2])),
+        ]
     }
     #[inline(always)]
     fn inside(&self, s: &Setup, e: &[F64x8; 3], i: usize) -> U32x8 {
