@@ -9,7 +9,8 @@ the grid-image path's two parts (every grid rendered to an image, then the inter
 which the fused renderer replaces. Then the targets (interleaved against llvmpipe and against
 the own accumulation buffer), the floor this machine allows (writing the final image once at
 the measured memory write bandwidth) and the peak memory of a 1024 x 1024, 64 spp interleaved
-render against the final image. Rounds alternate the cases; each case's best round counts. The
+render against the final image. Rounds alternate the cases (accumulation and interleaved, whose
+ratio is a target, three more times per round); each case's best round counts. The
 SIMD path the kernels ran with is in the machine record (``simd_path``).
 """
 
@@ -28,6 +29,8 @@ from gridweave.bench import best_times
 from gridweave.render import Scene, render
 
 SCENE = "star-triangles"
+# extra alternating rounds of accumulation and interleaved per round
+PAIR_ROUNDS = 3
 
 
 _VS = """
@@ -183,6 +186,10 @@ def _scene_bench(name: str, size: tuple[int, int], spp: int, repeat: int,
     best = dict.fromkeys(cases, float("inf"))
     grids_best, pass_best = float("inf"), float("inf")
     img_acc = None
+    # the two coherent methods take tens of milliseconds and their ratio is a target: each
+    # round times them PAIR_ROUNDS more times, alternating, so that a burst of load on a shared
+    # machine does not decide it
+    pair = {k: cases[k] for k in ("accumulation", "interleaved")}
     for _ in range(repeat):  # one round at a time: each round's split of "parts" counts
         for case, (t, res) in best_times(cases, 1).items():
             best[case] = min(best[case], t)
@@ -190,6 +197,8 @@ def _scene_bench(name: str, size: tuple[int, int], spp: int, repeat: int,
                 img_acc = res
             if case == "parts":
                 grids_best, pass_best = min(grids_best, res[0]), min(pass_best, res[1])
+        for case, (t, _res) in best_times(pair, PAIR_ROUNDS).items():
+            best[case] = min(best[case], t)
     assert img_acc is not None
     samples = size[0] * size[1] * spp
     t_acc, t_int, t_ind = best["accumulation"], best["interleaved"], best["independent"]
