@@ -17,6 +17,7 @@ use super::grid::{cover_rows, setups, time_lens, Binned, Rows};
 use super::scene::Scene;
 use super::tile_rows::{band_tile_rows, ClassGrid, Passes, PixelBox, RowScratch, TileRows};
 use crate::error::{invalid, Result};
+use crate::interleave::{first_row, support_columns, support_rows, Filter};
 use crate::layout::{Grid, Layout};
 use crate::watch::Watch;
 use crate::wide::{add_indexed, Rgba, SimdPath};
@@ -90,12 +91,19 @@ struct Triangles {
 }
 
 impl Triangles {
-    fn new(setups: Vec<Setup>, bg: [f32; 4], band_rows: usize, bands: usize) -> Triangles {
+    /// `apron`: how many pixels beyond its rows a band's samples reach (0 for the box).
+    fn new(
+        setups: Vec<Setup>,
+        bg: [f32; 4],
+        band_rows: usize,
+        bands: usize,
+        apron: f64,
+    ) -> Triangles {
         let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
         for (t, s) in setups.iter().enumerate() {
             // samples of pixel row j have fixed-point y in [256 j, 256 (j + 1)]
-            let j0 = ((s.y0 / SUBPIXEL).ceil() - 1.0).max(0.0) as usize;
-            let j1 = (s.y1 / SUBPIXEL).floor();
+            let j0 = ((s.y0 / SUBPIXEL - apron).ceil() - 1.0).max(0.0) as usize;
+            let j1 = (s.y1 / SUBPIXEL + apron).floor();
             if j1 < 0.0 {
                 continue;
             }
@@ -236,6 +244,44 @@ fn accumulate(idx: &[u32], palette: &[Rgba], geo: &GridGeo, dst: &mut [f32]) {
     }
 }
 
+/// Scan-converts grid rows `r0..r1` of one grid into `sc.idx` (owners, palette indices);
+/// `k`: the band (its triangles).
+#[inline(always)]
+fn cover_grid(gw: &GridWork, k: usize, r0: usize, r1: usize, flat: bool, sc: &mut Scratch) {
+    let geo = gw.geo;
+    sc.bin.clear();
+    for &t in &gw.tris.bins[k] {
+        let bx = gw.boxes[t as usize * gw.stride];
+        let (b0, b1) = ((bx.b0 as usize).max(r0), (bx.b1 as usize).min(r1));
+        if bx.a0 < bx.a1 && b0 < b1 {
+            sc.bin.push(Binned {
+                t,
+                a0: bx.a0 as usize,
+                a1: bx.a1 as usize,
+                b0,
+                b1,
+            });
+        }
+    }
+    let n = (r1 - r0) * geo.xf.len();
+    let none = gw.tris.setups.len() as u32;
+    sc.idx.clear();
+    sc.idx.resize(n, none);
+    if !flat {
+        sc.zb.clear();
+        sc.zb.resize(n, f64::INFINITY);
+    }
+    let rows = Rows {
+        tris: &gw.tris.setups,
+        xf: &geo.xf,
+        yf: &geo.yf,
+        ox: gw.grid.offset[0],
+        inv_sx: 1.0 / gw.grid.spacing[0],
+        flat,
+    };
+    cover_rows(&rows, &sc.bin, r0, &mut sc.idx, &mut sc.zb);
+}
+
 /// Renders `work`'s grids, in order, into the band of pixel rows `j0..` held in `out`.
 #[inline(always)]
 fn band_grids(
@@ -254,39 +300,8 @@ fn band_grids(
         if r0 >= r1 {
             continue;
         }
-        sc.bin.clear();
-        for &t in &gw.tris.bins[k] {
-            let bx = gw.boxes[t as usize * gw.stride];
-            let (b0, b1) = ((bx.b0 as usize).max(r0), (bx.b1 as usize).min(r1));
-            if bx.a0 < bx.a1 && b0 < b1 {
-                sc.bin.push(Binned {
-                    t,
-                    a0: bx.a0 as usize,
-                    a1: bx.a1 as usize,
-                    b0,
-                    b1,
-                });
-            }
-        }
-        let wg = geo.xf.len();
-        let n = (r1 - r0) * wg;
-        let none = gw.tris.setups.len() as u32;
-        sc.idx.clear();
-        sc.idx.resize(n, none);
-        if !flat {
-            sc.zb.clear();
-            sc.zb.resize(n, f64::INFINITY);
-        }
-        let rows = Rows {
-            tris: &gw.tris.setups,
-            xf: &geo.xf,
-            yf: &geo.yf,
-            ox: gw.grid.offset[0],
-            inv_sx: 1.0 / gw.grid.spacing[0],
-            flat,
-        };
-        cover_rows(&rows, &sc.bin, r0, &mut sc.idx, &mut sc.zb);
-        for (b, owners) in (r0..r1).zip(sc.idx.chunks_exact(wg)) {
+        cover_grid(gw, k, r0, r1, flat, sc);
+        for (b, owners) in (r0..r1).zip(sc.idx.chunks_exact(geo.xf.len())) {
             let j = geo.rows[b] as usize - j0;
             accumulate(
                 owners,
@@ -294,6 +309,78 @@ fn band_grids(
                 geo,
                 &mut out[j * w * 4..(j + 1) * w * 4],
             );
+        }
+    }
+}
+
+/// As [`band_grids`] for a weighted filter, whose samples reach the pixels within its radius:
+/// each grid's rows of the band and its apron are scan-converted, then every pixel row of the
+/// band takes the weighted colours of the samples in its window, in the interleaver's order
+/// (grid, row, column, pixel column) and with its weights ([`Interleaver`]); `wsum`: the
+/// band's weights.
+///
+/// [`Interleaver`]: crate::interleave::Interleaver
+#[allow(clippy::too_many_arguments)]
+fn band_grids_weighted(
+    work: &[GridWork],
+    k: usize,
+    j0: usize,
+    out: &mut [f32],
+    wsum: &mut [f32],
+    w: usize,
+    filter: Filter,
+    flat: bool,
+    sc: &mut Scratch,
+) {
+    let r = filter.radius();
+    let j1 = j0 + wsum.len() / w;
+    // the heights of the samples that reach the band's rows
+    let (lo, _) = support_rows(j0, r);
+    let (_, hi) = support_rows(j1 - 1, r);
+    for gw in work {
+        let g = gw.grid;
+        let (wg, hg) = (g.size[0], g.size[1]);
+        let r0 = first_row(lo, g.offset[1], g.spacing[1]).min(hg);
+        let mut r1 = r0;
+        while r1 < hg && g.position(0, r1)[1] < hi {
+            r1 += 1;
+        }
+        if r0 >= r1 {
+            continue;
+        }
+        cover_grid(gw, k, r0, r1, flat, sc);
+        let palette = &gw.tris.palette;
+        for (jr, (srow, wrow)) in out
+            .chunks_exact_mut(4 * w)
+            .zip(wsum.chunks_exact_mut(w))
+            .enumerate()
+        {
+            let j = j0 + jr;
+            let cy = j as f64 + 0.5;
+            let (lo, hi) = support_rows(j, r);
+            for b in first_row(lo, g.offset[1], g.spacing[1])..hg {
+                let y = g.position(0, b)[1];
+                if y >= hi {
+                    break;
+                }
+                if y < lo {
+                    continue;
+                }
+                let owners = &sc.idx[(b - r0) * wg..(b - r0 + 1) * wg];
+                for (a, &o) in owners.iter().enumerate() {
+                    let x = g.position(a, b)[0];
+                    let px = palette[o as usize].0;
+                    for i in support_columns(x, r, w) {
+                        let wt = filter.weight((x - (i as f64 + 0.5)) as f32, (y - cy) as f32);
+                        if wt > 0.0 {
+                            for c in 0..4 {
+                                srow[i * 4 + c] += wt * px[c];
+                            }
+                            wrow[i] += wt;
+                        }
+                    }
+                }
+            }
         }
     }
 }
@@ -336,6 +423,23 @@ pub fn render_bands_watched(
     path: SimdPath,
     watch: &Watch,
 ) -> Result<Vec<f32>> {
+    render_bands_filtered(scene, layout, Filter::Box, path, watch)
+}
+
+/// As [`render_bands_watched`] with any pixel filter: a weighted filter (tent, Gaussian)
+/// reaches into neighbouring pixels, so each band also scan-converts the grid rows of an
+/// apron of the filter's radius above and below it, and its pixels take the interleaver's
+/// weights in the interleaver's order: the image is bit for bit that of
+/// [`render_grids`](crate::interleave::render_grids) with the filter.
+pub fn render_bands_filtered(
+    scene: &Scene,
+    layout: &Layout,
+    filter: Filter,
+    path: SimdPath,
+    watch: &Watch,
+) -> Result<Vec<f32>> {
+    filter.validate()?;
+    let boxf = filter == Filter::Box;
     if layout.is_per_pixel() {
         return Err(invalid(
             "a per-pixel (independent) layout has no grids; render it sample by sample",
@@ -354,16 +458,28 @@ pub fn render_bands_watched(
     let geos: Vec<GridGeo> = grids.par_iter().map(GridGeo::new).collect();
     let groups = count_groups(&geos, w, h);
     let moving = scene.has_motion() || scene.has_lens();
-    if !moving && flat {
+    // grid rows of samples that reach a band lie within the filter's radius of it (one
+    // more pixel for the snapping of the sample positions)
+    let apron = if boxf { 0.0 } else { filter.radius() + 1.0 };
+    if boxf && !moving && flat {
         if let Some(out) = render_tile_rows(scene, &geos, &groups, [w, h], band_rows, path, watch)?
         {
             return Ok(out);
         }
     }
-    let fixed = (!moving)
-        .then(|| Triangles::new(setups(scene, [w, h], 0.5, [0.5, 0.5]), bg, band_rows, bands));
+    let fixed = (!moving).then(|| {
+        Triangles::new(
+            setups(scene, [w, h], 0.5, [0.5, 0.5]),
+            bg,
+            band_rows,
+            bands,
+            apron,
+        )
+    });
     let batch = if moving { SETUP_BATCH } else { 4 * SETUP_BATCH };
     let mut out = vec![0.0f32; w * h * 4];
+    // the weighted filters' sums of weights (the box filter's counts are known in advance)
+    let mut wsum = vec![0.0f32; if boxf { 0 } else { w * h }];
     let n_batches = grids.len().div_ceil(batch);
     watch.add_work((n_batches * bands) as u64);
     for (bi, start) in (0..grids.len()).step_by(batch).enumerate() {
@@ -373,7 +489,13 @@ pub fn render_bands_watched(
                 .par_iter()
                 .map(|g| {
                     let (time, lens) = time_lens(&g.extra);
-                    Triangles::new(setups(scene, [w, h], time, lens), bg, band_rows, bands)
+                    Triangles::new(
+                        setups(scene, [w, h], time, lens),
+                        bg,
+                        band_rows,
+                        bands,
+                        apron,
+                    )
                 })
                 .collect()
         } else {
@@ -427,26 +549,59 @@ pub fn render_bands_watched(
             })
             .collect();
         let last = bi + 1 == n_batches;
+        let mut wbands: Vec<&mut [f32]> = if boxf {
+            (0..bands).map(|_| <&mut [f32]>::default()).collect()
+        } else {
+            wsum.chunks_mut(band_rows * w).collect()
+        };
         out.par_chunks_mut(band_rows * w * 4)
+            .zip(wbands.par_iter_mut())
             .enumerate()
-            .try_for_each_init(Scratch::default, |sc, (k, band)| -> Result<()> {
+            .try_for_each_init(Scratch::default, |sc, (k, (band, wband))| -> Result<()> {
                 watch.check()?;
-                crate::wide_dispatch!(
-                    path,
-                    (
-                        work: &[GridWork] = &work,
-                        k: usize = k,
-                        j0: usize = k * band_rows,
-                        out: &mut [f32] = band,
-                        w: usize = w,
-                        flat: bool = flat,
-                        sc: &mut Scratch = sc,
-                    ) -> () {
-                        band_grids(work, k, j0, out, w, flat, sc)
+                if boxf {
+                    crate::wide_dispatch!(
+                        path,
+                        (
+                            work: &[GridWork] = &work,
+                            k: usize = k,
+                            j0: usize = k * band_rows,
+                            out: &mut [f32] = band,
+                            w: usize = w,
+                            flat: bool = flat,
+                            sc: &mut Scratch = sc,
+                        ) -> () {
+                            band_grids(work, k, j0, out, w, flat, sc)
+                        }
+                    );
+                    if last {
+                        finish_band(band, k * band_rows, w, &groups);
                     }
-                );
-                if last {
-                    finish_band(band, k * band_rows, w, &groups);
+                } else {
+                    crate::wide_dispatch!(
+                        path,
+                        (
+                            work: &[GridWork] = &work,
+                            k: usize = k,
+                            j0: usize = k * band_rows,
+                            out: &mut [f32] = band,
+                            wsum: &mut [f32] = wband,
+                            w: usize = w,
+                            filter: Filter = filter,
+                            flat: bool = flat,
+                            sc: &mut Scratch = sc,
+                        ) -> () {
+                            band_grids_weighted(work, k, j0, out, wsum, w, filter, flat, sc)
+                        }
+                    );
+                    if last {
+                        // the interleaver's normalisation
+                        for (px, &wt) in band.chunks_exact_mut(4).zip(wband.iter()) {
+                            for v in px {
+                                *v = if wt > 0.0 { *v / wt } else { 0.0 };
+                            }
+                        }
+                    }
                 }
                 watch.advance(1)
             })?;
@@ -532,6 +687,7 @@ fn render_tile_rows(
         scene.background,
         band_rows,
         bands,
+        0.0,
     );
     let boxes: Vec<PixelBox> = tris.setups.iter().map(|s| PixelBox::new(s, w, h)).collect();
     let mut palette = tris.palette.clone();

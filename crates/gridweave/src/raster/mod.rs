@@ -20,7 +20,7 @@ mod sample;
 mod scene;
 mod tile_rows;
 
-pub use band::{render_bands, render_bands_watched};
+pub use band::{render_bands, render_bands_filtered, render_bands_watched};
 pub use builtin::{builtin, BUILTINS};
 pub use fixed::{coverage_owner, SUBPIXEL};
 pub use grid::GridRaster;

@@ -1,11 +1,10 @@
 //! Rendering a scene with one of the three methods at equal samples per pixel.
-use super::band::render_bands_watched;
-use super::grid::GridRaster;
+use super::band::render_bands_filtered;
 use super::sample::SampleRaster;
 use super::scene::Scene;
 
 use crate::error::{invalid, Result};
-use crate::interleave::{render_grids_watched, render_samples_watched, Filter};
+use crate::interleave::{render_samples_watched, Filter};
 use crate::layout::{Layout, Method};
 use crate::pattern::PatternKind;
 use crate::watch::Watch;
@@ -47,12 +46,12 @@ impl Default for RenderOptions {
     }
 }
 
-/// Largest working memory a render may need (grid images held at once plus the image), in
+/// Largest working memory a render may need (the image and its sums of weights), in
 /// bytes: 4 GiB.
 pub const MAX_RENDER_BYTES: u64 = 4 << 30;
 
-/// Renders `scene`: accumulation and interleaved through the grid scan converter and the
-/// interleaver, independent sample by sample. Returns H × W × 4 linear RGBA.
+/// Renders `scene`: accumulation and interleaved by the fused band renderer (the grid scan
+/// converter and the interleaver's sums, with no grid image), independent sample by sample. Returns H × W × 4 linear RGBA.
 pub fn render(scene: &Scene, o: &RenderOptions) -> Result<Vec<f32>> {
     render_watched(scene, o, Watch::none())
 }
@@ -66,22 +65,9 @@ pub fn render_watched(scene: &Scene, o: &RenderOptions, watch: &Watch) -> Result
     let layout =
         Layout::for_method_watched(o.method, o.kind, o.spp, dims, o.tile, o.size, o.seed, watch)?;
     let px = (o.size[0] * o.size[1]) as u64;
-    // the box filter renders grids straight into bands of the image (no grid images); the
-    // weighted filters hold a batch of grid images
-    let fused = o.filter == Filter::Box && !layout.is_per_pixel();
-    let held = if fused {
-        0
-    } else {
-        layout
-            .grids()
-            .iter()
-            .map(|g| g.len() as u64)
-            .max()
-            .unwrap_or(0)
-            * layout.grids().len().min(crate::interleave::GRID_BATCH) as u64
-            * 16
-    };
-    let need = held + px * 20;
+    // every filter renders grids straight into bands of the image (no grid images): the
+    // image and, for the weighted filters, its sums of weights
+    let need = px * 20;
     if need > MAX_RENDER_BYTES {
         return Err(crate::Error::TooLarge(format!(
             "this render would need about {:.1} GiB of memory, more than the limit of {} GiB; \
@@ -101,10 +87,7 @@ pub fn render_watched(scene: &Scene, o: &RenderOptions, watch: &Watch) -> Result
         }
         let r = SampleRaster::new(scene, o.size)?;
         render_samples_watched(&layout, &r, watch)
-    } else if fused {
-        render_bands_watched(scene, &layout, SimdPath::current(), watch)
     } else {
-        let r = GridRaster::new(scene, o.size)?;
-        render_grids_watched(&layout, &r, o.filter, watch)
+        render_bands_filtered(scene, &layout, o.filter, SimdPath::current(), watch)
     }
 }

@@ -661,3 +661,52 @@ fn render_with_the_box_filter_is_the_grid_image_path() {
         "wheel",
     );
 }
+
+#[test]
+fn weighted_filter_bands_equal_the_grid_image_path() {
+    // bands of 14 rows at 1100 wide, so the filters' aprons cross band borders; a static
+    // 2-D scene, a moving one and the thin-lens 3-D one; integer and fractional tiles
+    let filters = [
+        Filter::Tent { radius: 1.5 },
+        Filter::Gaussian {
+            sigma: 0.6,
+            radius: 1.8,
+        },
+    ];
+    let paths = crate::wide::SimdPath::available();
+    for (i, name) in ["star-triangles", "wheel", "dof"].iter().enumerate() {
+        let scene = builtin(name).unwrap();
+        let size = [1100, 37 + 4 * i];
+        for (k, (method, tile)) in [(Method::Interleaved, 2.0), (Method::Interleaved, 1.7)]
+            .into_iter()
+            .chain([(Method::Accumulation, 1.0)])
+            .enumerate()
+        {
+            let filter = filters[(i + k) % 2];
+            let layout = Layout::for_method(
+                method,
+                PatternKind::BlueNoise,
+                3,
+                scene.sample_dims(),
+                tile,
+                size,
+                5,
+            )
+            .unwrap();
+            let gr = GridRaster::new(&scene, size).unwrap();
+            let want = render_grids(&layout, &gr, filter).unwrap();
+            let path = paths[(i + k) % paths.len()];
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(1 + 2 * (k % 2))
+                .build()
+                .unwrap();
+            let got = pool
+                .install(|| {
+                    render_bands_filtered(&scene, &layout, filter, path, crate::Watch::none())
+                })
+                .unwrap();
+            let what = format!("{name} {method} tile {tile} {filter:?} {path}");
+            assert_bits_equal(&got, &want, &what);
+        }
+    }
+}

@@ -98,10 +98,13 @@ macro_rules! wide_dispatch {
     ($path:expr, ($($arg:ident : $ty:ty = $val:expr),* $(,)?) -> $ret:ty $body:block) => {{
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma,bmi1,bmi2,popcnt")]
+        #[allow(clippy::too_many_arguments)]
         unsafe fn avx512($($arg: $ty),*) -> $ret $body
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma,bmi1,bmi2,popcnt")]
+        #[allow(clippy::too_many_arguments)]
         unsafe fn avx2($($arg: $ty),*) -> $ret $body
+        #[allow(clippy::too_many_arguments)]
         fn portable($($arg: $ty),*) -> $ret $body
         match $path {
             #[cfg(target_arch = "x86_64")]
