@@ -36,7 +36,7 @@ impl Filter {
     }
     /// Separable weight of an offset from the pixel centre: `factor(dx) · factor(dy)`.
     #[inline]
-    pub(crate) fn weight(&self, dx: f32, dy: f32) -> f32 {
+    fn weight(&self, dx: f32, dy: f32) -> f32 {
         self.factor(dx) * self.factor(dy)
     }
     /// One-dimensional factor of the separable weight at offset `t` pixels: 1 inside the

@@ -227,6 +227,10 @@ struct Scratch {
     bin: Vec<Binned>,
     idx: Vec<u32>,
     zb: Vec<f64>,
+    /// Weighted filters: each grid column's first pixel column and the start of its x
+    /// factors in `fx`.
+    cols: Vec<(u32, u32)>,
+    fx: Vec<f32>,
 }
 
 /// Adds the colours of one grid row's samples (`idx`: owners, palette indices) to the pixel
@@ -350,6 +354,18 @@ fn band_grids_weighted(
         }
         cover_grid(gw, k, r0, r1, flat, sc);
         let palette = &gw.tris.palette;
+        // x does not depend on the row: each column's pixels and x factors, once
+        sc.cols.clear();
+        sc.fx.clear();
+        for a in 0..wg {
+            let x = g.position(a, 0)[0];
+            let cols = support_columns(x, r, w);
+            sc.cols.push((cols.start as u32, sc.fx.len() as u32));
+            for i in cols {
+                sc.fx.push(filter.factor((x - (i as f64 + 0.5)) as f32));
+            }
+        }
+        sc.cols.push((0, sc.fx.len() as u32));
         for (jr, (srow, wrow)) in out
             .chunks_exact_mut(4 * w)
             .zip(wsum.chunks_exact_mut(w))
@@ -367,11 +383,14 @@ fn band_grids_weighted(
                     continue;
                 }
                 let owners = &sc.idx[(b - r0) * wg..(b - r0 + 1) * wg];
+                let fy = filter.factor((y - cy) as f32);
                 for (a, &o) in owners.iter().enumerate() {
-                    let x = g.position(a, b)[0];
                     let px = palette[o as usize].0;
-                    for i in support_columns(x, r, w) {
-                        let wt = filter.weight((x - (i as f64 + 0.5)) as f32, (y - cy) as f32);
+                    let ((i0, f0), (_, f1)) = (sc.cols[a], sc.cols[a + 1]);
+                    let fxs = &sc.fx[f0 as usize..f1 as usize];
+                    for (i, &fx) in (i0 as usize..).zip(fxs) {
+                        // the interleaver's weight, factor(dx) · factor(dy)
+                        let wt = fx * fy;
                         if wt > 0.0 {
                             for c in 0..4 {
                                 srow[i * 4 + c] += wt * px[c];
