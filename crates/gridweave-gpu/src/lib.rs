@@ -10,6 +10,8 @@
 //!   it equals the CPU interleaver bit for bit.
 //! - [`TriangleRenderer`]: triangle scenes, one grid per texture-array layer, as a
 //!   [`GridRenderer`](gridweave::GridRenderer) and as a whole-layout render on the GPU.
+//! - [`lit`]: soft shadows of scenes with an area light: one hemicube shadow map per light
+//!   sample as layers of a depth texture array, each grid shaded with its own sample's maps.
 //! - [`volume`]: 3-D textures, view-aligned slices blended back to front with per-class
 //!   interleaved plane offsets, and a compute-shader ray marcher.
 //!
@@ -19,6 +21,7 @@
 
 mod context;
 mod interleave;
+pub mod lit;
 mod raster_scene;
 pub use raster_scene::render_scene;
 mod volume_scene;
@@ -32,6 +35,7 @@ pub use context::{
     adapters, parse_backends, requested_backends, AdapterSummary, GpuContext, BACKENDS_ENV,
 };
 pub use interleave::{interleave, GpuInterleaver, GridLayers};
+pub use lit::LitRenderer;
 pub use triangles::{ScreenTriangle, TriangleRenderer, TriangleScene};
 /// The wgpu version this crate is built against, re-exported for [`GpuContext::with_backends`].
 pub use wgpu;

@@ -21,20 +21,15 @@ impl TriangleScene for Scene {
 
 /// The GPU counterpart of `gridweave::raster::render` for the tiled methods: the same layout
 /// (`Layout::for_method` with the scene's sample dimensions), every grid rasterized into a
-/// texture-array layer and interleaved by the compute pass. The independent method has no
-/// regular grids and is refused (render it on the CPU).
+/// texture-array layer and interleaved by the compute pass; scenes with an area light through
+/// [`LitRenderer`](crate::LitRenderer) (soft shadows). The independent method has no regular
+/// grids and is refused (render it on the CPU).
 pub fn render_scene(
     ctx: &crate::GpuContext,
     scene: &Scene,
     o: &gridweave::raster::RenderOptions,
 ) -> gridweave::Result<Vec<f32>> {
     scene.validate()?;
-    if scene.area_light.is_some() {
-        return Err(gridweave::Error::InvalidArgument(
-            "scenes lit by an area light (soft shadows) are shaded on the CPU only; use backend='cpu'"
-                .into(),
-        ));
-    }
     let dims = o
         .dims
         .unwrap_or_else(|| scene.sample_dims())
@@ -45,6 +40,9 @@ pub fn render_scene(
         return Err(gridweave::Error::InvalidArgument(
             "the independent method has no regular grids to rasterize on the GPU; use backend='cpu'".into(),
         ));
+    }
+    if scene.area_light.is_some() {
+        return crate::LitRenderer::new(ctx, scene, o.size)?.render_layout(&layout, o.filter);
     }
     crate::TriangleRenderer::new(ctx, scene, o.size)?.render_layout(&layout, o.filter)
 }

@@ -40,6 +40,12 @@ pub fn grid_time_lens(grid: &Grid) -> (f64, [f64; 2]) {
     (e(0), [e(1), e(2)])
 }
 
+/// The triangle shader: the shared grid projection, then flat colours.
+pub(crate) const TRIANGLES_WGSL: &str = concat!(
+    include_str!("shaders/grid_view.wgsl"),
+    include_str!("shaders/triangles.wgsl")
+);
+
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Vertex {
@@ -58,14 +64,9 @@ pub(crate) struct GridView {
     pub(crate) pad: [f32; 2],
 }
 
-/// Appends triangles as vertices; returns their vertex range and the depth map (offset,
-/// scale, bias): the identity for the contract's depths in [0, 1), else an affine map into
-/// (0, 1).
-fn push_triangles(
-    verts: &mut Vec<Vertex>,
-    tris: &[ScreenTriangle],
-) -> Result<(std::ops::Range<u32>, [f32; 3])> {
-    let start = verts.len() as u32;
+/// The depth map (offset, scale, bias) of screen triangles: the identity for the contract's
+/// depths in [0, 1), else an affine map into (0, 1). Fails on a non-finite vertex.
+pub(crate) fn depth_map(tris: &[ScreenTriangle]) -> Result<[f32; 3]> {
     let (mut zmin, mut zmax) = (f32::INFINITY, f32::NEG_INFINITY);
     for t in tris {
         for v in &t.p {
@@ -76,19 +77,46 @@ fn push_triangles(
             }
             zmin = zmin.min(v[2]);
             zmax = zmax.max(v[2]);
+        }
+    }
+    // identity keeps depth ties the CPU's
+    Ok(if zmin >= 0.0 && zmax < 1.0 || !zmin.is_finite() {
+        [0.0, 1.0, 0.0]
+    } else {
+        let span = if zmax > zmin { zmax - zmin } else { 1.0 };
+        [zmin, 0.999 / span, 0.0005]
+    })
+}
+
+impl GridView {
+    /// The view of grid `g` with the depth map `z` of [`depth_map`].
+    pub(crate) fn of(g: &Grid, z: [f32; 3]) -> GridView {
+        GridView {
+            offset: [g.offset[0] as f32, g.offset[1] as f32],
+            spacing: [g.spacing[0] as f32, g.spacing[1] as f32],
+            size: [g.size[0].max(1) as f32, g.size[1].max(1) as f32],
+            zrange: [z[0], z[1]],
+            zbias: [z[2], 0.0],
+            pad: [0.0; 2],
+        }
+    }
+}
+
+/// Appends triangles as vertices; returns their vertex range and their [`depth_map`].
+fn push_triangles(
+    verts: &mut Vec<Vertex>,
+    tris: &[ScreenTriangle],
+) -> Result<(std::ops::Range<u32>, [f32; 3])> {
+    let zrange = depth_map(tris)?;
+    let start = verts.len() as u32;
+    for t in tris {
+        for v in &t.p {
             verts.push(Vertex {
                 p: *v,
                 color: t.color,
             });
         }
     }
-    // identity keeps depth ties the CPU's
-    let zrange = if zmin >= 0.0 && zmax < 1.0 || !zmin.is_finite() {
-        [0.0, 1.0, 0.0]
-    } else {
-        let span = if zmax > zmin { zmax - zmin } else { 1.0 };
-        [zmin, 0.999 / span, 0.0005]
-    };
     Ok((start..verts.len() as u32, zrange))
 }
 
@@ -101,7 +129,7 @@ pub struct TriangleRenderer<'a> {
     layout: wgpu::BindGroupLayout,
 }
 
-fn depth_state(depth_test: bool) -> wgpu::DepthStencilState {
+pub(crate) fn depth_state(depth_test: bool) -> wgpu::DepthStencilState {
     wgpu::DepthStencilState {
         format: wgpu::TextureFormat::Depth32Float,
         depth_write_enabled: Some(depth_test),
@@ -122,7 +150,7 @@ impl<'a> TriangleRenderer<'a> {
         scene: &'a dyn TriangleScene,
         size: [usize; 2],
     ) -> Result<Self> {
-        let module = ctx.shader("triangles", include_str!("shaders/triangles.wgsl"));
+        let module = ctx.shader("triangles", TRIANGLES_WGSL);
         let layout = ctx
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -227,14 +255,7 @@ impl<'a> TriangleRenderer<'a> {
                 }
             };
             ranges.push(range);
-            let view = GridView {
-                offset: [g.offset[0] as f32, g.offset[1] as f32],
-                spacing: [g.spacing[0] as f32, g.spacing[1] as f32],
-                size: [g.size[0].max(1) as f32, g.size[1].max(1) as f32],
-                zrange: [zrange[0], zrange[1]],
-                zbias: [zrange[2], 0.0],
-                pad: [0.0; 2],
-            };
+            let view = GridView::of(g, zrange);
             uniforms[k * align..k * align + std::mem::size_of::<GridView>()]
                 .copy_from_slice(bytemuck::bytes_of(&view));
         }

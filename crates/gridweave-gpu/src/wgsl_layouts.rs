@@ -59,7 +59,7 @@ fn interleave_params_agree() {
 fn triangle_grid_view_agrees() {
     use crate::triangles::GridView as G;
     check(
-        include_str!("shaders/triangles.wgsl"),
+        crate::triangles::TRIANGLES_WGSL,
         "GridView",
         size_of::<G>(),
         &[
@@ -104,6 +104,73 @@ fn volume_structs_agree() {
             ("da", offset_of!(R, da)),
             ("db", offset_of!(R, db)),
             ("size", offset_of!(R, size)),
+        ],
+    );
+}
+
+#[test]
+fn lit_structs_agree() {
+    use crate::lit::{Face as F, LitGrid as G, LitParams as P, ShadowFace as S, Tri as T};
+    use crate::triangles::GridView;
+    check(
+        include_str!("shaders/shadow.wgsl"),
+        "ShadowFace",
+        size_of::<S>(),
+        &[
+            ("origin", offset_of!(S, origin)),
+            ("r", offset_of!(S, r)),
+            ("d", offset_of!(S, d)),
+            ("f", offset_of!(S, f)),
+        ],
+    );
+    let src = crate::lit::LIT_WGSL;
+    check(
+        src,
+        "LitGrid",
+        size_of::<G>(),
+        &[
+            ("view", offset_of!(G, view)),
+            ("light", offset_of!(G, light)),
+            ("layer", offset_of!(G, layer)),
+        ],
+    );
+    assert_eq!(
+        wgsl_struct(src, "GridView").1 as usize,
+        size_of::<GridView>()
+    );
+    check(
+        src,
+        "Face",
+        size_of::<F>(),
+        &[
+            ("r", offset_of!(F, r)),
+            ("d", offset_of!(F, d)),
+            ("f", offset_of!(F, f)),
+        ],
+    );
+    check(
+        src,
+        "LitParams",
+        size_of::<P>(),
+        &[
+            ("eye", offset_of!(P, eye)),
+            ("d0", offset_of!(P, d0)),
+            ("dx", offset_of!(P, dx)),
+            ("dy", offset_of!(P, dy)),
+            ("light_n", offset_of!(P, light_n)),
+            ("radiance", offset_of!(P, radiance)),
+            ("shadow", offset_of!(P, shadow)),
+            ("faces", offset_of!(P, faces)),
+        ],
+    );
+    check(
+        src,
+        "Tri",
+        size_of::<T>(),
+        &[
+            ("v0", offset_of!(T, v0)),
+            ("n", offset_of!(T, n)),
+            ("color", offset_of!(T, color)),
         ],
     );
 }

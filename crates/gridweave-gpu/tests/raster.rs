@@ -11,47 +11,11 @@
 //! [0, 1]), the interleaved images' mean absolute difference is at most
 //! spp · (differing samples) / (all samples).
 mod common;
+use common::ambiguous;
 use gridweave::raster::{builtin, GridRaster, BUILTINS};
 use gridweave::{Filter, GridRenderer, Layout, Method, PatternKind};
 use gridweave_gpu::triangles::grid_time_lens;
-use gridweave_gpu::{ScreenTriangle, TriangleRenderer, TriangleScene};
-
-fn edge_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    ((p[0] - a[0] - t * dx).powi(2) + (p[1] - a[1] - t * dy).powi(2)).sqrt()
-}
-
-fn ambiguous(tris: &[ScreenTriangle], p: [f64; 2], eps: f64) -> bool {
-    let mut depths = Vec::new();
-    for t in tris {
-        let v = t.p.map(|q| [q[0] as f64, q[1] as f64, q[2] as f64]);
-        if (0..3).any(|e| {
-            edge_distance(
-                p,
-                [v[e][0], v[e][1]],
-                [v[(e + 1) % 3][0], v[(e + 1) % 3][1]],
-            ) < eps
-        }) {
-            return true;
-        }
-        let cross = |a: [f64; 3], b: [f64; 3]| {
-            (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
-        };
-        let e = [cross(v[1], v[2]), cross(v[2], v[0]), cross(v[0], v[1])];
-        let area = e[0] + e[1] + e[2];
-        if area != 0.0 && e.iter().all(|x| x * area.signum() > 0.0) {
-            depths.push((e[0] * v[0][2] + e[1] * v[1][2] + e[2] * v[2][2]) / area);
-        }
-    }
-    depths.sort_by(f64::total_cmp);
-    depths.windows(2).any(|w| w[1] - w[0] < 1e-4)
-}
+use gridweave_gpu::{TriangleRenderer, TriangleScene};
 
 #[test]
 fn builtin_scenes_agree_with_the_cpu_rasterizer() {
@@ -117,9 +81,7 @@ fn render_scene_matches_the_cpu_render() {
     for (name, _) in BUILTINS {
         let scene = builtin(name).unwrap();
         if scene.area_light.is_some() {
-            // shaded on the CPU only: the GPU says so instead of drawing unlit colours
-            let e = gridweave_gpu::render_scene(&ctx, &scene, &Default::default()).unwrap_err();
-            assert!(e.to_string().contains("CPU only"), "{name}: {e}");
+            // lit scenes: tests/lit.rs
             continue;
         }
         let o = gridweave::raster::RenderOptions {

@@ -33,7 +33,7 @@ pub fn shadow_res(size: [usize; 2]) -> usize {
 /// The light sample (s, t) of a grid or sample: pattern dimensions 2 and 3 (the centre of
 /// the light when absent).
 #[inline]
-fn light_sample(extra: &[f64]) -> (f64, f64) {
+pub(crate) fn light_sample(extra: &[f64]) -> (f64, f64) {
     (
         extra.first().copied().unwrap_or(0.5),
         extra.get(1).copied().unwrap_or(0.5),

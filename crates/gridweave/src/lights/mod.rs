@@ -8,6 +8,7 @@
 //! project's scan converter; single samples (the independent method, the references, the
 //! light paths) cast rays through a bounding volume hierarchy.
 mod area;
+mod backends;
 mod bvh;
 pub(crate) mod camera;
 mod direct;
@@ -20,6 +21,7 @@ pub(crate) mod shadow_map;
 mod vpl;
 
 pub use area::{polygon_irradiance, AreaLight, MAX_RADIANCE};
+pub use backends::{LitGeometry, PinholeRays};
 pub use bvh::{Bvh, Hit};
 pub use direct::{lit_reference, render_lit, shadow_res, LitGridRaster, LitSampleRaster};
 pub use discontinuity::DiscontinuityFilter;
@@ -28,7 +30,7 @@ pub use radiosity::{
     radiosity, vpl_shadow_res, RadiosityMethod, RadiosityOptions, DEFAULT_CLAMP, MAX_TILE,
 };
 pub use scenes::{cornell as cornell_scene, soft_shadows as soft_shadows_scene};
-pub use shadow_map::{ShadowMap, BIAS_TEXELS};
+pub use shadow_map::{ShadowMap, BIAS_TEXELS, MAX_SLOPE};
 pub use vpl::{generate as generate_vpls, Vpl, MAX_VPLS};
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use crate::raster::{clip_plane, cross, dot, normalize, ScreenTriangle, Setup};
 /// still count as lit, times (1 + tan θ) for a receiver tilted by θ from the light.
 pub const BIAS_TEXELS: f64 = 1.0;
 /// Largest slope factor of the bias (grazing receivers).
-const MAX_SLOPE: f64 = 8.0;
+pub const MAX_SLOPE: f64 = 8.0;
 /// The frustum of each face reaches this much past 45° (in tangent units), so triangles are
 /// clipped outside the texels a lookup can reach.
 const MARGIN: f64 = 0.02;

@@ -1,0 +1,742 @@
+//! Lit scenes on the GPU: soft shadows from an area light (Brotman & Badler's one shadow map
+//! per light sample), the way the CPU grid renderer does them. For a batch of grids:
+//!
+//! 1. every grid's light sample point (the basis pattern's `light` dimensions, mapped by the
+//!    core's [`LitGeometry::light_point`]) renders a hemicube shadow map: 5 layers of one
+//!    depth texture array (the face along the light's normal and four side faces), depth
+//!    stored as near / z;
+//! 2. every grid is rasterized into a layer of a texture array, each sample shaded with the
+//!    layers of its own light sample (the core's bias rule, [`BIAS_TEXELS`] and
+//!    [`MAX_SLOPE`]);
+//! 3. the same compute interleave pass as the unlit scenes adds the layers into the image.
+//!
+//! The hemicube is this backend's projection; the light samples, the camera's triangles and
+//! rays, the near distance, the map side and the bias rule are the core's.
+use crate::context::GpuContext;
+use crate::interleave::{batch_len, GpuInterleaver, GridLayers};
+use crate::triangles::{depth_map, depth_state, GridView};
+use bytemuck::Zeroable;
+use gridweave::lights::{LitGeometry, BIAS_TEXELS, MAX_SLOPE};
+use gridweave::{Error, Filter, Grid, GridRenderer, Layout, Result};
+
+/// Depth layers of one light sample's hemicube.
+pub const FACES: usize = 5;
+/// Bytes of shadow-map layers held by one batch of grids.
+const MAP_BUDGET: u64 = 192 << 20;
+
+/// One face of one light sample's hemicube (the shadow pass's uniform).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct ShadowFace {
+    pub(crate) origin: [f32; 4],
+    pub(crate) r: [f32; 4],
+    pub(crate) d: [f32; 4],
+    pub(crate) f: [f32; 4],
+}
+
+/// Axes of one hemicube face.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct Face {
+    pub(crate) r: [f32; 4],
+    pub(crate) d: [f32; 4],
+    pub(crate) f: [f32; 4],
+}
+
+/// The lit pass's per-grid uniform.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct LitGrid {
+    pub(crate) view: GridView,
+    pub(crate) light: [f32; 4],
+    pub(crate) layer: [u32; 4],
+}
+
+/// The lit pass's scene uniform.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct LitParams {
+    pub(crate) eye: [f32; 4],
+    pub(crate) d0: [f32; 4],
+    pub(crate) dx: [f32; 4],
+    pub(crate) dy: [f32; 4],
+    pub(crate) light_n: [f32; 4],
+    pub(crate) radiance: [f32; 4],
+    pub(crate) shadow: [f32; 4],
+    pub(crate) faces: [Face; FACES],
+}
+
+/// A world triangle as the lit shader reads it.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct Tri {
+    pub(crate) v0: [f32; 4],
+    pub(crate) n: [f32; 4],
+    pub(crate) color: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct CameraVertex {
+    p: [f32; 3],
+    id: u32,
+}
+
+/// The lit shader: the shared grid projection, then the shading.
+pub(crate) const LIT_WGSL: &str = concat!(
+    include_str!("shaders/grid_view.wgsl"),
+    include_str!("shaders/lit.wgsl")
+);
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[cfg(test)]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn normalize(a: [f64; 3]) -> [f64; 3] {
+    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    a.map(|c| c / l)
+}
+
+fn v4(v: [f64; 3], w: f32) -> [f32; 4] {
+    [v[0] as f32, v[1] as f32, v[2] as f32, w]
+}
+
+/// The hemicube around unit `n`: the face along n (right t1, down t2), then the faces along
+/// ±t1 and ±t2 with down = −n, so their upper rows look into the hemisphere.
+fn hemicube(n: [f64; 3]) -> [Face; FACES] {
+    // the axis least aligned with n
+    let k = (0..3)
+        .min_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))
+        .unwrap_or(0);
+    let mut a = [0.0; 3];
+    a[k] = 1.0;
+    let t1 = normalize(cross(n, a));
+    let t2 = cross(n, t1);
+    let neg = |v: [f64; 3]| v.map(|c| -c);
+    let mut faces = [Face {
+        r: v4(t1, 0.0),
+        d: v4(t2, 0.0),
+        f: v4(n, 0.0),
+    }; FACES];
+    for (k, f) in [t1, neg(t1), t2, neg(t2)].into_iter().enumerate() {
+        let d = neg(n);
+        faces[k + 1] = Face {
+            r: v4(cross(d, f), 0.0),
+            d: v4(d, 0.0),
+            f: v4(f, 0.0),
+        };
+    }
+    faces
+}
+
+/// Rows of a side face that lookups reach (the shader's `side_rows`).
+fn side_rows(res: u32) -> u32 {
+    res.min(res / 2 + 1)
+}
+
+/// A uniform buffer of `items` at the adapter's dynamic-offset alignment; returns it and
+/// the stride.
+fn uniform_array<T: bytemuck::Pod>(
+    ctx: &GpuContext,
+    label: &str,
+    items: &[T],
+) -> (wgpu::Buffer, u64) {
+    use wgpu::util::DeviceExt;
+    let min_align = ctx
+        .device
+        .limits()
+        .min_uniform_buffer_offset_alignment
+        .max(16) as usize;
+    let size = std::mem::size_of::<T>();
+    let stride = size.div_ceil(min_align) * min_align;
+    let mut bytes = vec![0u8; stride * items.len().max(1)];
+    for (k, it) in items.iter().enumerate() {
+        bytes[k * stride..k * stride + size].copy_from_slice(bytemuck::bytes_of(it));
+    }
+    let buf = ctx
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: &bytes,
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+    (buf, stride as u64)
+}
+
+fn uniform_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    dynamic: bool,
+    size: usize,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: dynamic,
+            min_binding_size: wgpu::BufferSize::new(size as u64),
+        },
+        count: None,
+    }
+}
+
+/// Renders the grids of a lit scene on the GPU (accumulation and interleaved layouts).
+pub struct LitRenderer<'a> {
+    ctx: &'a GpuContext,
+    geo: LitGeometry,
+    size: [usize; 2],
+    background: [f32; 4],
+    faces: [Face; FACES],
+    shadow_pipeline: wgpu::RenderPipeline,
+    shadow_layout: wgpu::BindGroupLayout,
+    lit_pipeline: wgpu::RenderPipeline,
+    grid_layout: wgpu::BindGroupLayout,
+    scene_layout: wgpu::BindGroupLayout,
+    world: wgpu::Buffer,
+    world_vertices: u32,
+    camera: wgpu::Buffer,
+    camera_vertices: u32,
+    zmap: [f32; 3],
+    params: wgpu::Buffer,
+    tris: wgpu::Buffer,
+}
+
+impl<'a> LitRenderer<'a> {
+    /// A renderer of the lit `scene` for images of `size` = (W, H).
+    pub fn new(
+        ctx: &'a GpuContext,
+        scene: &gridweave::raster::Scene,
+        size: [usize; 2],
+    ) -> Result<Self> {
+        use wgpu::util::DeviceExt;
+        let geo = LitGeometry::new(scene, size)?;
+        let res = geo.shadow_res as u32;
+        if res > ctx.max_texture_2d() {
+            return Err(Error::TooLarge(format!(
+                "shadow maps of {res} × {res} texels exceed this adapter's texture limit of {}",
+                ctx.max_texture_2d()
+            )));
+        }
+        let dev = &ctx.device;
+        // the shadow pass: depth only, nearest = largest near / z
+        let shadow_module = ctx.shader("shadow", include_str!("shaders/shadow.wgsl"));
+        let shadow_layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow face"),
+            entries: &[uniform_entry(
+                0,
+                wgpu::ShaderStages::VERTEX,
+                true,
+                std::mem::size_of::<ShadowFace>(),
+            )],
+        });
+        let spl = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shadow"),
+            bind_group_layouts: &[Some(&shadow_layout)],
+            immediate_size: 0,
+        });
+        let pos_attr = wgpu::vertex_attr_array![0 => Float32x3];
+        let shadow_pipeline = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("shadow"),
+            layout: Some(&spl),
+            vertex: wgpu::VertexState {
+                module: &shadow_module,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: 12,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &pos_attr,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: wgpu::TextureFormat::Depth32Float,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Greater),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: None,
+            multiview_mask: None,
+            cache: None,
+        });
+        // the lit pass: camera grids shaded with their light sample's maps
+        let lit_module = ctx.shader("lit", LIT_WGSL);
+        let grid_layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lit grid"),
+            entries: &[uniform_entry(
+                0,
+                wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                true,
+                std::mem::size_of::<LitGrid>(),
+            )],
+        });
+        let scene_layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lit scene"),
+            entries: &[
+                uniform_entry(
+                    0,
+                    wgpu::ShaderStages::FRAGMENT,
+                    false,
+                    std::mem::size_of::<LitParams>(),
+                ),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let lpl = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("lit"),
+            bind_group_layouts: &[Some(&grid_layout), Some(&scene_layout)],
+            immediate_size: 0,
+        });
+        let cam_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32];
+        let lit_pipeline = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("lit"),
+            layout: Some(&lpl),
+            vertex: wgpu::VertexState {
+                module: &lit_module,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<CameraVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &cam_attrs,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(depth_state(true)),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &lit_module,
+                entry_point: Some("fs"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: wgpu::TextureFormat::Rgba32Float,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        // geometry: world triangles for the maps, screen triangles for the camera
+        let mut world: Vec<[f32; 3]> = Vec::with_capacity(geo.triangles.len() * 3);
+        for t in &geo.triangles {
+            for p in t.v {
+                world.push([p[0] as f32, p[1] as f32, p[2] as f32]);
+            }
+        }
+        let zmap = depth_map(&geo.screen)?;
+        let camera: Vec<CameraVertex> = geo
+            .screen
+            .iter()
+            .zip(&geo.source)
+            .flat_map(|(t, &id)| t.p.map(|p| CameraVertex { p, id }))
+            .collect();
+        let bytes = (world.len() * 12 + camera.len() * 16) as u64;
+        if bytes > ctx.max_buffer() {
+            return Err(Error::TooLarge(format!(
+                "the scene's {bytes} bytes of vertices exceed this adapter's buffer limit of {} bytes",
+                ctx.max_buffer()
+            )));
+        }
+        let vertex_buffer = |label: &str, contents: &[u8]| {
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: if contents.is_empty() {
+                    &[0u8; 16]
+                } else {
+                    contents
+                },
+                usage: wgpu::BufferUsages::VERTEX,
+            })
+        };
+        let world_buf = vertex_buffer("world triangles", bytemuck::cast_slice(&world));
+        let camera_buf = vertex_buffer("camera triangles", bytemuck::cast_slice(&camera));
+        let tris: Vec<Tri> = geo
+            .triangles
+            .iter()
+            .map(|t| Tri {
+                v0: v4(t.v[0], if t.shaded { 1.0 } else { 0.0 }),
+                n: v4(t.n, 0.0),
+                color: t.color,
+            })
+            .collect();
+        let empty = Tri::zeroed();
+        let tris_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("lit triangles"),
+            contents: if tris.is_empty() {
+                bytemuck::bytes_of(&empty)
+            } else {
+                bytemuck::cast_slice(&tris)
+            },
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let faces = hemicube(geo.light.normal());
+        let c = &geo.camera;
+        let l = &geo.light;
+        let params = LitParams {
+            eye: v4(c.eye, 0.0),
+            d0: v4(c.d0, 0.0),
+            dx: v4(c.dx, 0.0),
+            dy: v4(c.dy, 0.0),
+            light_n: v4(l.normal(), (l.area() / std::f64::consts::PI) as f32),
+            radiance: v4(l.radiance, 0.0),
+            shadow: [
+                BIAS_TEXELS as f32,
+                MAX_SLOPE as f32,
+                geo.near as f32,
+                res as f32,
+            ],
+            faces,
+        };
+        let params_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("lit params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        Ok(LitRenderer {
+            ctx,
+            background: scene.background,
+            size,
+            faces,
+            shadow_pipeline,
+            shadow_layout,
+            lit_pipeline,
+            grid_layout,
+            scene_layout,
+            world: world_buf,
+            world_vertices: world.len() as u32,
+            camera: camera_buf,
+            camera_vertices: camera.len() as u32,
+            zmap,
+            params: params_buf,
+            tris: tris_buf,
+            geo,
+        })
+    }
+
+    /// The shadow-map side in texels.
+    pub fn shadow_res(&self) -> usize {
+        self.geo.shadow_res
+    }
+
+    /// Grids per batch: bounded by the grid layers' and the shadow maps' memory and by the
+    /// adapter's layer limit.
+    fn batch(&self, grids: &[Grid]) -> usize {
+        let res = self.geo.shadow_res as u64;
+        let per_map = FACES as u64 * res * res * 4;
+        let by_maps = (MAP_BUDGET / per_map).max(1) as usize;
+        let by_layers = (self.ctx.max_layers() as usize / FACES).max(1);
+        batch_len(self.ctx, grids, 256 << 20)
+            .min(by_maps)
+            .min(by_layers)
+    }
+
+    /// Renders `grids`' shadow maps and then the grids themselves into the layers of one
+    /// texture array (grid k into layer k).
+    pub fn render_layers(&self, grids: &[&Grid]) -> Result<GridLayers> {
+        let ctx = self.ctx;
+        let dev = &ctx.device;
+        let n = grids.len();
+        let res = self.geo.shadow_res as u32;
+        let maps = dev.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow maps"),
+            size: wgpu::Extent3d {
+                width: res,
+                height: res,
+                depth_or_array_layers: (n * FACES).max(1) as u32,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let near = self.geo.near as f32;
+        let points: Vec<[f64; 3]> = grids
+            .iter()
+            .map(|g| self.geo.light_point(&g.extra))
+            .collect();
+        let faces: Vec<ShadowFace> = points
+            .iter()
+            .flat_map(|&y| {
+                self.faces.map(|f| ShadowFace {
+                    origin: v4(y, near),
+                    r: f.r,
+                    d: f.d,
+                    f: f.f,
+                })
+            })
+            .collect();
+        let (face_buf, face_stride) = uniform_array(ctx, "shadow faces", &faces);
+        let face_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow face"),
+            layout: &self.shadow_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &face_buf,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<ShadowFace>() as u64),
+                }),
+            }],
+        });
+        let mut enc = dev.create_command_encoder(&Default::default());
+        for (k, g) in grids.iter().enumerate() {
+            for f in 0..FACES {
+                let layer = (k * FACES + f) as u32;
+                let view = maps.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::D2),
+                    base_array_layer: layer,
+                    array_layer_count: Some(1),
+                    ..Default::default()
+                });
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("shadow map"),
+                    color_attachments: &[],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &view,
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(0.0),
+                            store: wgpu::StoreOp::Store,
+                        }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                if g.is_empty() || self.world_vertices == 0 {
+                    continue;
+                }
+                pass.set_pipeline(&self.shadow_pipeline);
+                pass.set_viewport(0.0, 0.0, res as f32, res as f32, 0.0, 1.0);
+                let rows = if f == 0 { res } else { side_rows(res) };
+                pass.set_scissor_rect(0, 0, res, rows);
+                pass.set_bind_group(0, &face_bg, &[(layer as u64 * face_stride) as u32]);
+                pass.set_vertex_buffer(0, self.world.slice(..));
+                pass.draw(0..self.world_vertices, 0..1);
+            }
+        }
+        // the camera grids
+        let lsize = GridLayers::size_for(grids);
+        let layers = GridLayers::new(ctx, lsize, n as u32)?;
+        let lit_grids: Vec<LitGrid> = grids
+            .iter()
+            .zip(&points)
+            .enumerate()
+            .map(|(k, (g, &y))| LitGrid {
+                view: GridView::of(g, self.zmap),
+                light: v4(y, 0.0),
+                layer: [(k * FACES) as u32, 0, 0, 0],
+            })
+            .collect();
+        let (grid_buf, grid_stride) = uniform_array(ctx, "lit grids", &lit_grids);
+        let grid_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lit grid"),
+            layout: &self.grid_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &grid_buf,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<LitGrid>() as u64),
+                }),
+            }],
+        });
+        let maps_view = maps.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        let scene_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lit scene"),
+            layout: &self.scene_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.params.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.tris.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&maps_view),
+                },
+            ],
+        });
+        let depth = dev.create_texture(&wgpu::TextureDescriptor {
+            label: Some("camera depth"),
+            size: wgpu::Extent3d {
+                width: lsize[0],
+                height: lsize[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let dview = depth.create_view(&Default::default());
+        let b = self.background;
+        let clear = wgpu::Color {
+            r: b[0] as f64,
+            g: b[1] as f64,
+            b: b[2] as f64,
+            a: b[3] as f64,
+        };
+        for (k, g) in grids.iter().enumerate() {
+            let lview = layers.layer_view(k);
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("lit grid"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &lview,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(clear),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &dview,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if g.is_empty() || self.camera_vertices == 0 {
+                continue;
+            }
+            pass.set_pipeline(&self.lit_pipeline);
+            pass.set_viewport(0.0, 0.0, g.size[0] as f32, g.size[1] as f32, 0.0, 1.0);
+            pass.set_bind_group(0, &grid_bg, &[(k as u64 * grid_stride) as u32]);
+            pass.set_bind_group(1, &scene_bg, &[]);
+            pass.set_vertex_buffer(0, self.camera.slice(..));
+            pass.draw(0..self.camera_vertices, 0..1);
+        }
+        ctx.queue.submit([enc.finish()]);
+        Ok(layers)
+    }
+
+    /// Renders a whole tiled layout: batches of grids (shadow maps, then the grids) into
+    /// texture-array layers, interleaved by the compute pass. Returns the H × W × 4 image.
+    pub fn render_layout(&self, layout: &Layout, filter: Filter) -> Result<Vec<f32>> {
+        self.ctx.scoped("lit render", || {
+            if layout.is_per_pixel() {
+                return Err(Error::InvalidArgument(
+                    "the independent method has no regular grids to rasterize; use the CPU backend"
+                        .into(),
+                ));
+            }
+            if layout.size() != self.size {
+                return Err(Error::InvalidArgument(format!(
+                    "layout size {:?} differs from the renderer's {:?}",
+                    layout.size(),
+                    self.size
+                )));
+            }
+            let mut il = GpuInterleaver::new(self.ctx, layout.size(), filter)?;
+            for batch in layout.grids().chunks(self.batch(layout.grids())) {
+                let gs: Vec<&Grid> = batch.iter().collect();
+                let layers = self.render_layers(&gs)?;
+                il.add_layers(&gs, &layers)?;
+                self.ctx.wait()?;
+            }
+            il.finish()
+        })
+    }
+}
+
+impl GridRenderer for LitRenderer<'_> {
+    fn render_grid(&self, grid: &Grid, out: &mut [f32]) -> Result<()> {
+        if out.len() != grid.len() * 4 {
+            return Err(Error::InvalidArgument(format!(
+                "output has {} values, grid {} needs {}",
+                out.len(),
+                grid.index,
+                grid.len() * 4
+            )));
+        }
+        if grid.is_empty() {
+            return Ok(());
+        }
+        let img = self.ctx.scoped("lit render", || {
+            let layers = self.render_layers(&[grid])?;
+            layers.read_layer(self.ctx, 0, grid.size)
+        })?;
+        out.copy_from_slice(&img);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hemicube_faces_are_orthonormal_and_cover_the_hemisphere() {
+        let n = normalize([0.3, -1.0, 0.2]);
+        let faces = hemicube(n);
+        let f3 = |v: [f32; 4]| [v[0] as f64, v[1] as f64, v[2] as f64];
+        for f in &faces {
+            let (r, d, z) = (f3(f.r), f3(f.d), f3(f.f));
+            for (a, b) in [(r, d), (d, z), (z, r)] {
+                assert!(dot(a, b).abs() < 1e-6);
+            }
+            // right-handed like the CPU's faces: r = d × f
+            let c = cross(d, z);
+            assert!((0..3).all(|k| (c[k] - r[k]).abs() < 1e-6));
+        }
+        // every side face's down axis points away from the light: its upper rows see the
+        // hemisphere in front of it
+        assert!(faces[1..].iter().all(|f| dot(f3(f.d), n) < -0.999));
+        assert_eq!(side_rows(256), 129);
+        assert_eq!(side_rows(1), 1);
+    }
+}

@@ -1,0 +1,262 @@
+//! Soft shadows on the GPU against the CPU grid renderer (`gridweave::lights::LitGridRaster`):
+//! the same layouts, grid by grid and sample by sample, then the interleaved images.
+//!
+//! What differs and why: the GPU rasterizes the camera grids and the shadow maps with its own
+//! rules (Vulkan's sub-pixel snapping and fill rule, f32 projection and depth) where the CPU
+//! uses the project's fixed-point scan converter in f64, and it shades in f32. So a sample may
+//! differ only
+//! - at a camera edge: within `spacing / 16 + 1/256` pixels of a screen triangle's edge (the
+//!   raster agreement test's rule), or
+//! - at a shadow edge: where the CPU shadow map's visibility is not constant within two texel
+//!   footprints around the sample's surface point (a silhouette texel covered by one
+//!   rasterizer and not the other, or a lookup falling into the neighbouring texel, moves a
+//!   shadow boundary by less than one texel).
+//!
+//! Every other sample (the interior) must agree to f32 shading accuracy, 1e-4 relative (about
+//! a thousand f32 roundings of headroom over the dozen operations of the shading). At the
+//! image level, the pixels that hold no edge sample must agree to the same accuracy, so the
+//! pixels that differ are at most the pixels holding an edge sample, and the mean absolute
+//! difference is at most the samples' summed differences divided by the samples per pixel.
+mod common;
+use common::ambiguous;
+use gridweave::lights::{soft_shadows_scene, Bvh, LitGeometry, LitGridRaster, ShadowMap};
+use gridweave::raster::Scene;
+use gridweave::{Filter, GridRenderer, Layout, Method, PatternKind};
+use gridweave_gpu::LitRenderer;
+
+const REL: f32 = 1e-4;
+
+fn close(a: &[f32], b: &[f32], scale: f32) -> bool {
+    a.iter()
+        .zip(b)
+        .all(|(x, y)| (x - y).abs() <= REL * x.abs().max(y.abs()) + 1e-6 * scale)
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn unit(a: [f64; 3]) -> [f64; 3] {
+    let l = dot(a, a).sqrt();
+    a.map(|c| c / l)
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// True when the CPU map's visibility changes within two texel footprints of the surface
+/// point the camera ray through `pos` meets (on a shaded triangle facing the light).
+fn shadow_edge(geo: &LitGeometry, bvh: &Bvh, map: &ShadowMap, y: [f64; 3], pos: [f64; 2]) -> bool {
+    let c = &geo.camera;
+    let d = c.direction(pos[0], pos[1]);
+    let Some(hit) = bvh.nearest(c.eye, d, 0.0, f64::INFINITY) else {
+        return false;
+    };
+    let t = &geo.triangles[hit.tri as usize];
+    if !t.shaded {
+        return false;
+    }
+    let p = [0, 1, 2].map(|k| c.eye[k] + hit.t * d[k]);
+    let n = if dot(t.n, d) > 0.0 {
+        t.n.map(|x| -x)
+    } else {
+        t.n
+    };
+    let to_light = sub(y, p);
+    let r = dot(to_light, to_light).sqrt();
+    let cos = (dot(n, to_light) / r).abs().max(0.2);
+    // a texel spans at most r · (2 / res) · 3 across the line of sight (the face's corner)
+    let rho = 2.0 * r * 6.0 / map.res() as f64 / cos;
+    let a = if n[0].abs() < 0.6 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let e1 = unit(cross(n, a));
+    let e2 = cross(n, e1);
+    let v0 = map.visible(p, n);
+    for radius in [0.5 * rho, rho] {
+        for k in 0..8 {
+            let phi = k as f64 * std::f64::consts::FRAC_PI_4;
+            let (s, co) = phi.sin_cos();
+            let q = [0, 1, 2].map(|i| p[i] + radius * (co * e1[i] + s * e2[i]));
+            if map.visible(q, n) != v0 {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+struct Stats {
+    samples: usize,
+    edge_samples: usize,
+    differing_samples: usize,
+}
+
+fn agree(ctx: &gridweave_gpu::GpuContext, scene: &Scene, layout: &Layout, spp: usize) -> Stats {
+    let size = layout.size();
+    let cpu = LitGridRaster::new(scene, size).unwrap();
+    let gpu = LitRenderer::new(ctx, scene, size).unwrap();
+    let geo = LitGeometry::new(scene, size).unwrap();
+    let bvh = Bvh::new(geo.triangles.clone());
+    let [w, h] = size;
+    let mut edge_pixel = vec![false; w * h];
+    let mut sample_diff = 0.0f64;
+    let mut st = Stats {
+        samples: 0,
+        edge_samples: 0,
+        differing_samples: 0,
+    };
+    let mut scale = 0.0f32;
+    let mut grids = Vec::new();
+    for g in layout.grids() {
+        let mut a = vec![0.0f32; g.len() * 4];
+        let mut b = vec![0.0f32; g.len() * 4];
+        cpu.render_grid(g, &mut a).unwrap();
+        gpu.render_grid(g, &mut b).unwrap();
+        scale = a.iter().fold(scale, |m, v| m.max(v.abs()));
+        grids.push((g, a, b));
+    }
+    for (g, a, b) in &grids {
+        let y = geo.light_point(&g.extra);
+        let map = ShadowMap::new(
+            &geo.triangles,
+            y,
+            geo.light.normal(),
+            geo.shadow_res,
+            geo.near,
+        );
+        let eps = g.spacing[0].max(g.spacing[1]) / 16.0 + 1.0 / 256.0;
+        for s in 0..g.len() {
+            let pos = g.position(s % g.size[0], s / g.size[0]);
+            let (sa, sb) = (&a[s * 4..s * 4 + 4], &b[s * 4..s * 4 + 4]);
+            let edge = ambiguous(&geo.screen, pos, eps) || shadow_edge(&geo, &bvh, &map, y, pos);
+            st.samples += 1;
+            sample_diff += sa[..3]
+                .iter()
+                .zip(&sb[..3])
+                .map(|(x, y)| (x - y).abs() as f64)
+                .sum::<f64>();
+            if edge {
+                st.edge_samples += 1;
+                edge_pixel[pos[1] as usize * w + pos[0] as usize] = true;
+            }
+            if !close(sa, sb, scale) {
+                st.differing_samples += 1;
+                assert!(
+                    edge,
+                    "grid {} sample at {pos:?}: CPU {sa:?}, GPU {sb:?} differ away from every edge",
+                    g.index
+                );
+            }
+        }
+    }
+    let want = gridweave::interleave::render_grids(layout, &cpu, Filter::Box).unwrap();
+    let got = gpu.render_layout(layout, Filter::Box).unwrap();
+    let (mut differ, mut edges, mut mad) = (0usize, 0usize, 0.0f64);
+    for p in 0..w * h {
+        let (pa, pb) = (&want[p * 4..p * 4 + 4], &got[p * 4..p * 4 + 4]);
+        mad += pa[..3]
+            .iter()
+            .zip(&pb[..3])
+            .map(|(x, y)| (x - y).abs() as f64)
+            .sum::<f64>();
+        edges += edge_pixel[p] as usize;
+        if !close(pa, pb, scale) {
+            differ += 1;
+            assert!(
+                edge_pixel[p],
+                "pixel ({}, {}): CPU {pa:?}, GPU {pb:?} differ but holds no edge sample",
+                p % w,
+                p / w
+            );
+        }
+    }
+    let n = (3 * w * h) as f64;
+    let bound = sample_diff / spp as f64 / n;
+    eprintln!(
+        "{} grids: {} of {} samples differ ({} near an edge); {differ} of {} pixels differ ({edges} hold an edge sample); \
+         mean abs difference {:.2e} (bound {bound:.2e}, image max {scale:.2})",
+        layout.grids().len(),
+        st.differing_samples,
+        st.samples,
+        st.edge_samples,
+        w * h,
+        mad / n
+    );
+    assert!(differ <= edges);
+    assert!(
+        mad / n <= bound * (1.0 + 1e-4) + 1e-6 * scale as f64,
+        "mean abs difference {} above {bound}",
+        mad / n
+    );
+    st
+}
+
+fn layout(method: Method, spp: usize, tile: f64, size: [usize; 2], seed: u64) -> Layout {
+    Layout::for_method(method, PatternKind::Sobol, spp, 4, tile, size, seed).unwrap()
+}
+
+#[test]
+fn soft_shadows_agree_with_the_cpu_accumulation_buffer() {
+    let Some(ctx) = common::ctx() else { return };
+    let scene = soft_shadows_scene();
+    let st = agree(
+        &ctx,
+        &scene,
+        &layout(Method::Accumulation, 8, 1.0, [64, 48], 3),
+        8,
+    );
+    // the edge rule explains the differences; the edges themselves are a minority of samples
+    assert!(st.edge_samples * 4 < st.samples);
+}
+
+#[test]
+fn soft_shadows_agree_with_the_cpu_interleaved() {
+    let Some(ctx) = common::ctx() else { return };
+    let scene = soft_shadows_scene();
+    let st = agree(
+        &ctx,
+        &scene,
+        &layout(Method::Interleaved, 4, 2.0, [64, 48], 5),
+        4,
+    );
+    assert!(st.edge_samples * 4 < st.samples);
+}
+
+#[test]
+fn render_scene_renders_lit_scenes_and_refuses_independent() {
+    let Some(ctx) = common::ctx() else { return };
+    let scene = soft_shadows_scene();
+    let o = gridweave::raster::RenderOptions {
+        method: Method::Interleaved,
+        kind: PatternKind::Sobol,
+        size: [48, 32],
+        spp: 4,
+        tile: 2.0,
+        seed: 1,
+        ..Default::default()
+    };
+    let cpu = gridweave::raster::render(&scene, &o).unwrap();
+    let gpu = gridweave_gpu::render_scene(&ctx, &scene, &o).unwrap();
+    let differ = cpu
+        .chunks_exact(4)
+        .zip(gpu.chunks_exact(4))
+        .filter(|(a, b)| !close(a, b, 1.0))
+        .count();
+    // the tests above: only pixels holding an edge sample differ, and few of them do (< 1 %)
+    assert!(differ * 100 < cpu.len() / 4, "{differ} pixels differ");
+    let o = gridweave::raster::RenderOptions {
+        method: Method::Independent,
+        ..o
+    };
+    let e = gridweave_gpu::render_scene(&ctx, &scene, &o).unwrap_err();
+    assert!(e.to_string().contains("independent"), "{e}");
+}
