@@ -244,15 +244,16 @@ fn render_scene_renders_lit_scenes_and_refuses_independent() {
         seed: 1,
         ..Default::default()
     };
-    let cpu = gridweave::raster::render(&scene, &o).unwrap();
+    // the scene's layout (4-D: the light sample in dimensions 2 and 3) through the renderer
+    // the agreement tests above check
+    let lay = layout(o.method, o.spp, o.tile, o.size, o.seed);
+    let direct = LitRenderer::new(&ctx, &scene, o.size)
+        .unwrap()
+        .render_layout(&lay, Filter::Box)
+        .unwrap();
     let gpu = gridweave_gpu::render_scene(&ctx, &scene, &o).unwrap();
-    let differ = cpu
-        .chunks_exact(4)
-        .zip(gpu.chunks_exact(4))
-        .filter(|(a, b)| !close(a, b, 1.0))
-        .count();
-    // the tests above: only pixels holding an edge sample differ, and few of them do (< 1 %)
-    assert!(differ * 100 < cpu.len() / 4, "{differ} pixels differ");
+    assert!(gpu == direct, "render_scene differs from LitRenderer on the same layout");
+    assert!(gpu.chunks_exact(4).any(|p| p[0] > 0.0) && gpu.chunks_exact(4).any(|p| p[0] == 0.0));
     let o = gridweave::raster::RenderOptions {
         method: Method::Independent,
         ..o
