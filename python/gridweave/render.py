@@ -190,7 +190,9 @@ def render(
 
     ``backend="gpu"`` renders the grids through wgpu (texture-array layers and a compute
     interleave pass, :mod:`gridweave.gpu`); it raises :class:`gridweave.gpu.GpuError` when no
-    adapter exists, and does not take the ``independent`` method (no regular grids).
+    adapter exists, and does not take the ``independent`` method (no regular grids). Scenes
+    with an area light get their soft shadows there too: one hemicube shadow map per light
+    sample, as layers of a depth texture array (``docs/lights.md``).
 
     ``accumulation`` renders ``spp`` regular grids (one pattern in every pixel),
     ``interleaved`` renders ``spp * tile**2`` grids of a basis pattern on a ``tile x tile``
@@ -220,8 +222,6 @@ def render(
     from gridweave import gpu
 
     backend = gpu.check_backend(backend)
-    if backend == "gpu" and s.lit:
-        raise UsageError(f"scene {s.name!r} has an area light: lit scenes render on the cpu backend")
     if backend == "gpu":
         return gpu._call(_native.render_scene, s.native, method, pattern, spp, t, (w, h), seed, filter,
                          None, "gpu")
