@@ -1,6 +1,6 @@
 //! `benches/gpu_check.sh` runs this: CPU/GPU agreement of the interleave pass at full size,
 //! then frame times of interleaved against accumulation on a triangle scene (1920 × 1080 at
-//! 16 spp) and of volume slicing of CThead (512 × 512, 20/60/120 planes, plain against
+//! 16 spp), of soft shadows on `soft-shadows` (512 × 512, 16 light samples) and of volume slicing of CThead (512 × 512, 20/60/120 planes, plain against
 //! interleaved 2 × 2 classes, and the ray marcher). `--quick` quarters the image sizes.
 //! Times are the best of `--repeat` (default 3) after one warm-up, including the final
 //! read-back of the image.
@@ -158,7 +158,51 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
 
-    // 3. volumes: CThead (256 × 256 × 113, spacing 1:1:2) sliced at 512 × 512
+    // 3. soft shadows: the `soft-shadows` scene at 16 light samples per pixel, the
+    //    accumulation buffer (16 grids, 16 shadow maps) against interleaved 4 × 4 (256 grids,
+    //    256 shadow maps), and the CPU grid renderer in the same run
+    let lit = gridweave::lights::soft_shadows_scene();
+    let lsize = if quick { [128, 128] } else { [512, 512] };
+    let lr = gridweave_gpu::LitRenderer::new(&ctx, &lit, lsize)?;
+    println!(
+        "\nsoft shadows (soft-shadows, shadow maps {0} × {0} per hemicube face), {1} × {2}, 16 light samples per pixel:",
+        lr.shadow_res(),
+        lsize[0],
+        lsize[1]
+    );
+    let mut times = Vec::new();
+    for (name, method, tile) in [
+        ("accumulation", Method::Accumulation, 1.0),
+        ("interleaved 4x4", Method::Interleaved, 4.0),
+    ] {
+        let lay = Layout::for_method(method, PatternKind::Sobol, 16, 4, tile, lsize, 1)?;
+        let (t, gpu) = best(repeat, || {
+            lr.render_layout(&lay, Filter::Box).expect("render")
+        });
+        let cpu_r = gridweave::lights::LitGridRaster::new(&lit, lsize)?;
+        let s = Instant::now();
+        let cpu = gridweave::interleave::render_grids(&lay, &cpu_r, Filter::Box)?;
+        let tc = s.elapsed().as_secs_f64();
+        let mad = cpu
+            .iter()
+            .zip(&gpu)
+            .map(|(a, b)| (a - b).abs() as f64)
+            .sum::<f64>()
+            / cpu.len() as f64;
+        println!(
+            "  {name:16} {:4} grids  GPU {:8.1} ms  CPU grid renderer {:8.1} ms (one run)  mean |GPU - CPU| {mad:.1e}",
+            lay.grids().len(),
+            t * 1e3,
+            tc * 1e3
+        );
+        times.push(t);
+    }
+    println!(
+        "  GPU interleaved / accumulation time: {:.3}",
+        times[1] / times[0]
+    );
+
+    // 4. volumes: CThead (256 × 256 × 113, spacing 1:1:2) sliced at 512 × 512
     let Some(path) = arg("--cthead") else {
         println!("\nvolumes: skipped (no --cthead RAW file given)");
         return Ok(());

@@ -252,7 +252,10 @@ fn render_scene_renders_lit_scenes_and_refuses_independent() {
         .render_layout(&lay, Filter::Box)
         .unwrap();
     let gpu = gridweave_gpu::render_scene(&ctx, &scene, &o).unwrap();
-    assert!(gpu == direct, "render_scene differs from LitRenderer on the same layout");
+    assert!(
+        gpu == direct,
+        "render_scene differs from LitRenderer on the same layout"
+    );
     assert!(gpu.chunks_exact(4).any(|p| p[0] > 0.0) && gpu.chunks_exact(4).any(|p| p[0] == 0.0));
     let o = gridweave::raster::RenderOptions {
         method: Method::Independent,
