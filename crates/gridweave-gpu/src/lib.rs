@@ -23,6 +23,7 @@ mod context;
 mod interleave;
 pub mod lit;
 mod raster_scene;
+mod shadow;
 pub use raster_scene::render_scene;
 mod volume_scene;
 pub use volume_scene::render_volume;

@@ -14,34 +14,13 @@
 //! rays, the near distance, the map side and the bias rule are the core's.
 use crate::context::GpuContext;
 use crate::interleave::{batch_len, GpuInterleaver, GridLayers};
+use crate::shadow::{
+    array_view, hemicube, maps_entry, uniform_array, uniform_entry, v4, Face, ShadowPass, FACES,
+};
 use crate::triangles::{depth_map, depth_state, GridView};
 use bytemuck::Zeroable;
 use gridweave::lights::{LitGeometry, BIAS_TEXELS, MAX_SLOPE};
 use gridweave::{Error, Filter, Grid, GridRenderer, Layout, Result};
-
-/// Depth layers of one light sample's hemicube.
-pub const FACES: usize = 5;
-/// Bytes of shadow-map layers held by one batch of grids.
-const MAP_BUDGET: u64 = 192 << 20;
-
-/// One face of one light sample's hemicube (the shadow pass's uniform).
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub(crate) struct ShadowFace {
-    pub(crate) origin: [f32; 4],
-    pub(crate) r: [f32; 4],
-    pub(crate) d: [f32; 4],
-    pub(crate) f: [f32; 4],
-}
-
-/// Axes of one hemicube face.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub(crate) struct Face {
-    pub(crate) r: [f32; 4],
-    pub(crate) d: [f32; 4],
-    pub(crate) f: [f32; 4],
-}
 
 /// The lit pass's per-grid uniform.
 #[repr(C)]
@@ -85,110 +64,9 @@ struct CameraVertex {
 /// The lit shader: the shared grid projection, then the shading.
 pub(crate) const LIT_WGSL: &str = concat!(
     include_str!("shaders/grid_view.wgsl"),
+    include_str!("shaders/hemicube.wgsl"),
     include_str!("shaders/lit.wgsl")
 );
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[cfg(test)]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn normalize(a: [f64; 3]) -> [f64; 3] {
-    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    a.map(|c| c / l)
-}
-
-fn v4(v: [f64; 3], w: f32) -> [f32; 4] {
-    [v[0] as f32, v[1] as f32, v[2] as f32, w]
-}
-
-/// The hemicube around unit `n`: the face along n (right t1, down t2), then the faces along
-/// ±t1 and ±t2 with down = −n, so their upper rows look into the hemisphere.
-fn hemicube(n: [f64; 3]) -> [Face; FACES] {
-    // the axis least aligned with n
-    let k = (0..3)
-        .min_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))
-        .unwrap_or(0);
-    let mut a = [0.0; 3];
-    a[k] = 1.0;
-    let t1 = normalize(cross(n, a));
-    let t2 = cross(n, t1);
-    let neg = |v: [f64; 3]| v.map(|c| -c);
-    let mut faces = [Face {
-        r: v4(t1, 0.0),
-        d: v4(t2, 0.0),
-        f: v4(n, 0.0),
-    }; FACES];
-    for (k, f) in [t1, neg(t1), t2, neg(t2)].into_iter().enumerate() {
-        let d = neg(n);
-        faces[k + 1] = Face {
-            r: v4(cross(d, f), 0.0),
-            d: v4(d, 0.0),
-            f: v4(f, 0.0),
-        };
-    }
-    faces
-}
-
-/// Rows of a side face that lookups reach (the shader's `side_rows`).
-fn side_rows(res: u32) -> u32 {
-    res.min(res / 2 + 1)
-}
-
-/// A uniform buffer of `items` at the adapter's dynamic-offset alignment; returns it and
-/// the stride.
-fn uniform_array<T: bytemuck::Pod>(
-    ctx: &GpuContext,
-    label: &str,
-    items: &[T],
-) -> (wgpu::Buffer, u64) {
-    use wgpu::util::DeviceExt;
-    let min_align = ctx
-        .device
-        .limits()
-        .min_uniform_buffer_offset_alignment
-        .max(16) as usize;
-    let size = std::mem::size_of::<T>();
-    let stride = size.div_ceil(min_align) * min_align;
-    let mut bytes = vec![0u8; stride * items.len().max(1)];
-    for (k, it) in items.iter().enumerate() {
-        bytes[k * stride..k * stride + size].copy_from_slice(bytemuck::bytes_of(it));
-    }
-    let buf = ctx
-        .device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents: &bytes,
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-    (buf, stride as u64)
-}
-
-fn uniform_entry(
-    binding: u32,
-    visibility: wgpu::ShaderStages,
-    dynamic: bool,
-    size: usize,
-) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: dynamic,
-            min_binding_size: wgpu::BufferSize::new(size as u64),
-        },
-        count: None,
-    }
-}
 
 /// Renders the grids of a lit scene on the GPU (accumulation and interleaved layouts).
 pub struct LitRenderer<'a> {
@@ -197,13 +75,10 @@ pub struct LitRenderer<'a> {
     size: [usize; 2],
     background: [f32; 4],
     faces: [Face; FACES],
-    shadow_pipeline: wgpu::RenderPipeline,
-    shadow_layout: wgpu::BindGroupLayout,
+    shadows: ShadowPass,
     lit_pipeline: wgpu::RenderPipeline,
     grid_layout: wgpu::BindGroupLayout,
     scene_layout: wgpu::BindGroupLayout,
-    world: wgpu::Buffer,
-    world_vertices: u32,
     camera: wgpu::Buffer,
     camera_vertices: u32,
     zmap: [f32; 3],
@@ -220,60 +95,9 @@ impl<'a> LitRenderer<'a> {
     ) -> Result<Self> {
         use wgpu::util::DeviceExt;
         let geo = LitGeometry::new(scene, size)?;
+        let shadows = ShadowPass::new(ctx, &geo.triangles, geo.shadow_res)?;
         let res = geo.shadow_res as u32;
-        if res > ctx.max_texture_2d() {
-            return Err(Error::TooLarge(format!(
-                "shadow maps of {res} × {res} texels exceed this adapter's texture limit of {}",
-                ctx.max_texture_2d()
-            )));
-        }
         let dev = &ctx.device;
-        // the shadow pass: depth only, nearest = largest near / z
-        let shadow_module = ctx.shader("shadow", include_str!("shaders/shadow.wgsl"));
-        let shadow_layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shadow face"),
-            entries: &[uniform_entry(
-                0,
-                wgpu::ShaderStages::VERTEX,
-                true,
-                std::mem::size_of::<ShadowFace>(),
-            )],
-        });
-        let spl = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadow"),
-            bind_group_layouts: &[Some(&shadow_layout)],
-            immediate_size: 0,
-        });
-        let pos_attr = wgpu::vertex_attr_array![0 => Float32x3];
-        let shadow_pipeline = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadow"),
-            layout: Some(&spl),
-            vertex: wgpu::VertexState {
-                module: &shadow_module,
-                entry_point: Some("vs"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: 12,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &pos_attr,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: wgpu::TextureFormat::Depth32Float,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Greater),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: None,
-            multiview_mask: None,
-            cache: None,
-        });
         // the lit pass: camera grids shaded with their light sample's maps
         let lit_module = ctx.shader("lit", LIT_WGSL);
         let grid_layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -304,16 +128,7 @@ impl<'a> LitRenderer<'a> {
                     },
                     count: None,
                 },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Depth,
-                        view_dimension: wgpu::TextureViewDimension::D2Array,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
+                maps_entry(2, wgpu::ShaderStages::FRAGMENT),
             ],
         });
         let lpl = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -354,13 +169,7 @@ impl<'a> LitRenderer<'a> {
             multiview_mask: None,
             cache: None,
         });
-        // geometry: world triangles for the maps, screen triangles for the camera
-        let mut world: Vec<[f32; 3]> = Vec::with_capacity(geo.triangles.len() * 3);
-        for t in &geo.triangles {
-            for p in t.v {
-                world.push([p[0] as f32, p[1] as f32, p[2] as f32]);
-            }
-        }
+        // the camera's screen triangles, each with its world triangle
         let zmap = depth_map(&geo.screen)?;
         let camera: Vec<CameraVertex> = geo
             .screen
@@ -368,7 +177,7 @@ impl<'a> LitRenderer<'a> {
             .zip(&geo.source)
             .flat_map(|(t, &id)| t.p.map(|p| CameraVertex { p, id }))
             .collect();
-        let bytes = (world.len() * 12 + camera.len() * 16) as u64;
+        let bytes = (camera.len() * 16) as u64;
         if bytes > ctx.max_buffer() {
             return Err(Error::TooLarge(format!(
                 "the scene's {bytes} bytes of vertices exceed this adapter's buffer limit of {} bytes",
@@ -386,7 +195,6 @@ impl<'a> LitRenderer<'a> {
                 usage: wgpu::BufferUsages::VERTEX,
             })
         };
-        let world_buf = vertex_buffer("world triangles", bytemuck::cast_slice(&world));
         let camera_buf = vertex_buffer("camera triangles", bytemuck::cast_slice(&camera));
         let tris: Vec<Tri> = geo
             .triangles
@@ -435,13 +243,10 @@ impl<'a> LitRenderer<'a> {
             background: scene.background,
             size,
             faces,
-            shadow_pipeline,
-            shadow_layout,
+            shadows,
             lit_pipeline,
             grid_layout,
             scene_layout,
-            world: world_buf,
-            world_vertices: world.len() as u32,
             camera: camera_buf,
             camera_vertices: camera.len() as u32,
             zmap,
@@ -459,13 +264,7 @@ impl<'a> LitRenderer<'a> {
     /// Grids per batch: bounded by the grid layers' and the shadow maps' memory and by the
     /// adapter's layer limit.
     fn batch(&self, grids: &[Grid]) -> usize {
-        let res = self.geo.shadow_res as u64;
-        let per_map = FACES as u64 * res * res * 4;
-        let by_maps = (MAP_BUDGET / per_map).max(1) as usize;
-        let by_layers = (self.ctx.max_layers() as usize / FACES).max(1);
-        batch_len(self.ctx, grids, 256 << 20)
-            .min(by_maps)
-            .min(by_layers)
+        batch_len(self.ctx, grids, 256 << 20).min(self.shadows.batch(self.ctx))
     }
 
     /// Renders `grids`' shadow maps and then the grids themselves into the layers of one
@@ -474,87 +273,20 @@ impl<'a> LitRenderer<'a> {
         let ctx = self.ctx;
         let dev = &ctx.device;
         let n = grids.len();
-        let res = self.geo.shadow_res as u32;
-        let maps = dev.create_texture(&wgpu::TextureDescriptor {
-            label: Some("shadow maps"),
-            size: wgpu::Extent3d {
-                width: res,
-                height: res,
-                depth_or_array_layers: (n * FACES).max(1) as u32,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Depth32Float,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
-        let near = self.geo.near as f32;
         let points: Vec<[f64; 3]> = grids
             .iter()
             .map(|g| self.geo.light_point(&g.extra))
             .collect();
-        let faces: Vec<ShadowFace> = points
-            .iter()
-            .flat_map(|&y| {
-                self.faces.map(|f| ShadowFace {
-                    origin: v4(y, near),
-                    r: f.r,
-                    d: f.d,
-                    f: f.f,
-                })
-            })
-            .collect();
-        let (face_buf, face_stride) = uniform_array(ctx, "shadow faces", &faces);
-        let face_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadow face"),
-            layout: &self.shadow_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &face_buf,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(std::mem::size_of::<ShadowFace>() as u64),
-                }),
-            }],
-        });
         let mut enc = dev.create_command_encoder(&Default::default());
-        for (k, g) in grids.iter().enumerate() {
-            for f in 0..FACES {
-                let layer = (k * FACES + f) as u32;
-                let view = maps.create_view(&wgpu::TextureViewDescriptor {
-                    dimension: Some(wgpu::TextureViewDimension::D2),
-                    base_array_layer: layer,
-                    array_layer_count: Some(1),
-                    ..Default::default()
-                });
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("shadow map"),
-                    color_attachments: &[],
-                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view: &view,
-                        depth_ops: Some(wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(0.0),
-                            store: wgpu::StoreOp::Store,
-                        }),
-                        stencil_ops: None,
-                    }),
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
-                if g.is_empty() || self.world_vertices == 0 {
-                    continue;
-                }
-                pass.set_pipeline(&self.shadow_pipeline);
-                pass.set_viewport(0.0, 0.0, res as f32, res as f32, 0.0, 1.0);
-                let rows = if f == 0 { res } else { side_rows(res) };
-                pass.set_scissor_rect(0, 0, res, rows);
-                pass.set_bind_group(0, &face_bg, &[(layer as u64 * face_stride) as u32]);
-                pass.set_vertex_buffer(0, self.world.slice(..));
-                pass.draw(0..self.world_vertices, 0..1);
-            }
-        }
+        let skip: Vec<bool> = grids.iter().map(|g| g.is_empty()).collect();
+        let maps = self.shadows.encode(
+            ctx,
+            &mut enc,
+            &points,
+            &vec![self.faces; n],
+            self.geo.near,
+            &skip,
+        );
         // the camera grids
         let lsize = GridLayers::size_for(grids);
         let layers = GridLayers::new(ctx, lsize, n as u32)?;
@@ -581,10 +313,7 @@ impl<'a> LitRenderer<'a> {
                 }),
             }],
         });
-        let maps_view = maps.create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
-            ..Default::default()
-        });
+        let maps_view = array_view(&maps);
         let scene_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("lit scene"),
             layout: &self.scene_layout,
@@ -712,31 +441,5 @@ impl GridRenderer for LitRenderer<'_> {
         })?;
         out.copy_from_slice(&img);
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn hemicube_faces_are_orthonormal_and_cover_the_hemisphere() {
-        let n = normalize([0.3, -1.0, 0.2]);
-        let faces = hemicube(n);
-        let f3 = |v: [f32; 4]| [v[0] as f64, v[1] as f64, v[2] as f64];
-        for f in &faces {
-            let (r, d, z) = (f3(f.r), f3(f.d), f3(f.f));
-            for (a, b) in [(r, d), (d, z), (z, r)] {
-                assert!(dot(a, b).abs() < 1e-6);
-            }
-            // right-handed like the CPU's faces: r = d × f
-            let c = cross(d, z);
-            assert!((0..3).all(|k| (c[k] - r[k]).abs() < 1e-6));
-        }
-        // every side face's down axis points away from the light: its upper rows see the
-        // hemisphere in front of it
-        assert!(faces[1..].iter().all(|f| dot(f3(f.d), n) < -0.999));
-        assert_eq!(side_rows(256), 129);
-        assert_eq!(side_rows(1), 1);
     }
 }

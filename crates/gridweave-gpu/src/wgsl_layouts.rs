@@ -110,7 +110,8 @@ fn volume_structs_agree() {
 
 #[test]
 fn lit_structs_agree() {
-    use crate::lit::{Face as F, LitGrid as G, LitParams as P, ShadowFace as S, Tri as T};
+    use crate::lit::{LitGrid as G, LitParams as P, Tri as T};
+    use crate::shadow::{Face as F, ShadowFace as S};
     use crate::triangles::GridView;
     check(
         include_str!("shaders/shadow.wgsl"),

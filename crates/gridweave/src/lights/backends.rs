@@ -3,12 +3,25 @@
 //! one projection path) tagged with the world triangle each comes from, the pinhole camera's
 //! rays, the light sample points of the basis pattern's `light` dimensions, the shadow maps'
 //! near distance and side. The bias rule's constants are [`BIAS_TEXELS`](super::BIAS_TEXELS)
-//! and [`MAX_SLOPE`](super::MAX_SLOPE).
+//! and [`MAX_SLOPE`](super::MAX_SLOPE). For instant radiosity, [`RadiosityPlan`]: the VPLs,
+//! their split over the pixel classes, the clamp, the camera's surface points and the final
+//! filter and composition of [`radiosity`](super::radiosity), around a backend's sum of the
+//! VPLs' light.
 use super::area::AreaLight;
+use super::bvh::Bvh;
+use super::camera::{Primary, SurfacePoint};
 use super::direct::{light_sample, shadow_res, NEAR};
+use super::discontinuity::DiscontinuityFilter;
 use super::geometry::{bounds, world_triangles, WorldTriangle};
-use crate::error::{invalid, Result};
+use super::radiosity::{vpl_shadow_res, RadiosityMethod, RadiosityOptions, MAX_TILE};
+use super::scan::NONE;
+use super::vpl::{check_vpls, generate, Vpl};
+use crate::error::{invalid, Error, Result};
+use crate::layout::{Grid, MAX_PIXELS};
 use crate::raster::{norm, sub, Pose, Scene, ScreenTriangle};
+use crate::rng::Stream;
+use std::f64::consts::PI;
+use std::ops::Range;
 
 /// The pinhole camera's rays: the ray through pixel position (x, y) leaves `eye` along
 /// `d0 + x · dx + y · dy` (not normalized; unit forward component).
@@ -105,9 +118,273 @@ impl LitGeometry {
     }
 }
 
+/// The instant-radiosity render of [`radiosity`](super::radiosity) up to the sum of the VPLs'
+/// light, for a backend that computes that sum itself: pixel (i, j) with a Lambertian
+/// surface point `points[k]` receives irradiance
+/// Σ over VPL v of subset [`subset_of`](Self::subset_of)(i, j) of
+/// Φ_v / π · V · cos θ_v cos θ_p / max(r², `floor2`) · [`scale`](Self::scale)(subset),
+/// V the visibility in v's shadow map (side `shadow_res`, near distance `near`); then
+/// [`finish`](Self::finish) filters and composes the image.
+#[derive(Clone, Debug)]
+pub struct RadiosityPlan {
+    /// The VPLs, in the order of the light paths.
+    pub vpls: Vec<Vpl>,
+    /// The VPL subsets (index ranges into `vpls`).
+    pub subsets: Vec<Range<usize>>,
+    /// Subset of each pixel class c = (i mod m) + m · (j mod m).
+    pub assign: Vec<usize>,
+    /// Tile side m.
+    pub tile: usize,
+    /// Squared distance floor of the clamped geometry term.
+    pub floor2: f64,
+    /// Nearest distance a shadow map keeps.
+    pub near: f64,
+    /// Shadow-map side of a VPL.
+    pub shadow_res: usize,
+    /// World triangles in draw order.
+    pub triangles: Vec<WorldTriangle>,
+    /// Surface point seen at each pixel centre where it is Lambertian (row-major).
+    pub points: Vec<Option<SurfacePoint>>,
+    ids: Vec<u32>,
+    size: [usize; 2],
+    filter: bool,
+    background: [f32; 4],
+}
+
+impl RadiosityPlan {
+    /// Checks the options as [`radiosity`](super::radiosity) does and makes the plan.
+    pub fn new(scene: &Scene, o: &RadiosityOptions) -> Result<Self> {
+        scene.validate()?;
+        let light = scene
+            .area_light
+            .as_ref()
+            .ok_or_else(|| invalid(format!("scene '{}' has no area light", scene.name)))?;
+        check_vpls(o.vpls)?;
+        if o.tile == 0 || o.tile > MAX_TILE {
+            return Err(invalid(format!(
+                "the tile must be between 1 and {MAX_TILE} pixels, got {}",
+                o.tile
+            )));
+        }
+        if !(o.clamp.is_finite() && (0.0..1.0).contains(&o.clamp)) {
+            return Err(invalid(format!(
+                "the clamp must be in [0, 1) (a fraction of the scene's diagonal), got {}",
+                o.clamp
+            )));
+        }
+        let [w, h] = o.size;
+        if w == 0 || h == 0 || w.saturating_mul(h) > MAX_PIXELS {
+            return Err(Error::TooLarge(format!(
+                "image size {w} × {h} must be between 1 × 1 and {MAX_PIXELS} pixels"
+            )));
+        }
+        let m = o.tile;
+        let classes = m * m;
+        if o.method != RadiosityMethod::All && o.vpls < classes {
+            return Err(invalid(format!(
+                "{} VPLs cannot be split over {classes} pixel classes (tile {m}): give at least {classes}",
+                o.vpls
+            )));
+        }
+        let triangles = world_triangles(scene);
+        let (lo, hi) = bounds(&triangles);
+        let diag = norm(sub(hi, lo)).max(1e-12);
+        let bvh = Bvh::new(triangles.clone());
+        let (vpls, subsets): (Vec<Vpl>, Vec<Range<usize>>) = match o.method {
+            RadiosityMethod::All => (generate(light, &bvh, o.vpls, o.seed)?, vec![0..o.vpls]),
+            RadiosityMethod::Accumulation => {
+                let n = o.vpls / classes;
+                (generate(light, &bvh, n, o.seed)?, vec![0..n])
+            }
+            RadiosityMethod::Interleaved => {
+                let v = generate(light, &bvh, o.vpls, o.seed)?;
+                let n = v.len();
+                let s = (0..classes)
+                    .map(|c| c * n / classes..(c + 1) * n / classes)
+                    .collect();
+                (v, s)
+            }
+        };
+        let assign = if subsets.len() == 1 {
+            vec![0; classes]
+        } else {
+            Stream::new(o.seed, 0xc1a55).permutation(classes)
+        };
+        // the camera at the pixel centres
+        let primary = Primary::new(scene, o.size);
+        let ids = primary.grid(&Grid {
+            index: 0,
+            offset: [0.5, 0.5],
+            spacing: [1.0, 1.0],
+            size: o.size,
+            extra: Vec::new(),
+        });
+        let points = ids
+            .iter()
+            .enumerate()
+            .map(|(k, &id)| {
+                (id != NONE && triangles[id as usize].shaded).then(|| {
+                    primary.surface(&triangles, id, (k % w) as f64 + 0.5, (k / w) as f64 + 0.5)
+                })
+            })
+            .collect();
+        Ok(RadiosityPlan {
+            vpls,
+            subsets,
+            assign,
+            tile: m,
+            floor2: (o.clamp * diag).powi(2),
+            near: NEAR * diag,
+            shadow_res: o.shadow_res.unwrap_or_else(|| vpl_shadow_res(o.size)),
+            triangles,
+            points,
+            ids,
+            size: o.size,
+            filter: o.filter,
+            background: scene.background,
+        })
+    }
+
+    /// The subset that shades pixel (i, j).
+    pub fn subset_of(&self, i: usize, j: usize) -> usize {
+        let m = self.tile;
+        self.assign[i % m + m * (j % m)]
+    }
+
+    /// The weight of subset `s`'s VPLs: all VPLs over the subset's.
+    pub fn scale(&self, s: usize) -> f64 {
+        self.vpls.len() as f64 / self.subsets[s].len().max(1) as f64
+    }
+
+    /// The image from the summed irradiance `e` (RGB per pixel, row-major): the
+    /// discontinuity filter when asked for, then ρ/π · E on Lambertian surfaces, their colour
+    /// on the others, the background where nothing is seen. H × W × 4.
+    pub fn finish(&self, mut e: Vec<[f32; 3]>) -> Result<Vec<f32>> {
+        let [w, h] = self.size;
+        if e.len() != w * h {
+            return Err(invalid(format!(
+                "irradiance of {} pixels for a {w} × {h} image",
+                e.len()
+            )));
+        }
+        if self.filter {
+            let surf: Vec<Option<(f64, [f64; 3])>> = self
+                .points
+                .iter()
+                .map(|p| p.map(|s| (s.dist, s.n)))
+                .collect();
+            e = DiscontinuityFilter::new(self.tile).apply(self.size, &e, &surf);
+        }
+        let mut out = vec![0.0f32; w * h * 4];
+        for (k, px) in out.chunks_exact_mut(4).enumerate() {
+            let id = self.ids[k];
+            let c = if id == NONE {
+                self.background
+            } else {
+                let t = &self.triangles[id as usize];
+                if t.shaded {
+                    let f = 1.0 / PI as f32;
+                    let a = t.color;
+                    [
+                        a[0] * f * e[k][0],
+                        a[1] * f * e[k][1],
+                        a[2] * f * e[k][2],
+                        a[3],
+                    ]
+                } else {
+                    t.color
+                }
+            };
+            px.copy_from_slice(&c);
+        }
+        Ok(out)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lights::{radiosity, ShadowMap};
+
+    /// The plan's irradiance summed on the CPU, the way a backend sums it.
+    fn plan_image(scene: &Scene, o: &RadiosityOptions) -> Vec<f32> {
+        let plan = RadiosityPlan::new(scene, o).unwrap();
+        let [w, _] = o.size;
+        let maps: Vec<ShadowMap> = plan
+            .vpls
+            .iter()
+            .map(|v| {
+                ShadowMap::new(
+                    &plan.triangles,
+                    v.position,
+                    v.normal,
+                    plan.shadow_res,
+                    plan.near,
+                )
+            })
+            .collect();
+        let e = plan
+            .points
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let mut acc = [0.0f64; 3];
+                let Some(sp) = p else { return [0.0; 3] };
+                let s = plan.subset_of(k % w, k / w);
+                for vi in plan.subsets[s].clone() {
+                    let v = &plan.vpls[vi];
+                    let d = sub(sp.p, v.position);
+                    let r2 = crate::raster::dot(d, d);
+                    let r = r2.sqrt();
+                    let cv = crate::raster::dot(v.normal, d) / r;
+                    let cx = -crate::raster::dot(sp.n, d) / r;
+                    if cv > 0.0 && cx > 0.0 && maps[vi].visible(sp.p, sp.n) {
+                        let g = cv * cx / r2.max(plan.floor2) / PI * plan.scale(s);
+                        for c in 0..3 {
+                            acc[c] += v.flux[c] * g;
+                        }
+                    }
+                }
+                acc.map(|x| x as f32)
+            })
+            .collect();
+        plan.finish(e).unwrap()
+    }
+
+    #[test]
+    fn the_radiosity_plan_is_the_radiosity_render() {
+        let scene = super::super::cornell_scene();
+        for method in RadiosityMethod::ALL {
+            for filter in [false, true] {
+                let o = RadiosityOptions {
+                    vpls: 32,
+                    tile: 2,
+                    method,
+                    filter,
+                    size: [24, 20],
+                    seed: 3,
+                    ..Default::default()
+                };
+                let want = radiosity(&scene, &o).unwrap();
+                let got = plan_image(&scene, &o);
+                let worst = want
+                    .iter()
+                    .zip(&got)
+                    .map(|(a, b)| (a - b).abs() / a.abs().max(1e-3))
+                    .fold(0.0f32, f32::max);
+                assert!(
+                    worst < 1e-5,
+                    "{method:?} filter {filter}: relative difference {worst}"
+                );
+            }
+        }
+        let bad = RadiosityOptions {
+            vpls: 3,
+            tile: 2,
+            ..Default::default()
+        };
+        assert!(RadiosityPlan::new(&scene, &bad).is_err());
+    }
 
     #[test]
     fn screen_triangles_and_rays_match_the_scene() {

@@ -21,8 +21,9 @@ pub(crate) mod shadow_map;
 mod vpl;
 
 pub use area::{polygon_irradiance, AreaLight, MAX_RADIANCE};
-pub use backends::{LitGeometry, PinholeRays};
+pub use backends::{LitGeometry, PinholeRays, RadiosityPlan};
 pub use bvh::{Bvh, Hit};
+pub use camera::SurfacePoint;
 pub use direct::{lit_reference, render_lit, shadow_res, LitGridRaster, LitSampleRaster};
 pub use discontinuity::DiscontinuityFilter;
 pub use geometry::{world_triangles, WorldTriangle};
