@@ -12,6 +12,8 @@
 //!   [`GridRenderer`](gridweave::GridRenderer) and as a whole-layout render on the GPU.
 //! - [`lit`]: soft shadows of scenes with an area light: one hemicube shadow map per light
 //!   sample as layers of a depth texture array, each grid shaded with its own sample's maps.
+//! - [`radiosity`]: instant radiosity, one hemicube shadow map per virtual point light and a
+//!   compute pass summing each pixel class's VPL subset; the core filters and composes.
 //! - [`volume`]: 3-D textures, view-aligned slices blended back to front with per-class
 //!   interleaved plane offsets, and a compute-shader ray marcher.
 //!
@@ -22,6 +24,7 @@
 mod context;
 mod interleave;
 pub mod lit;
+pub mod radiosity;
 mod raster_scene;
 mod shadow;
 pub use raster_scene::render_scene;

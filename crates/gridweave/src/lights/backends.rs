@@ -191,10 +191,16 @@ impl RadiosityPlan {
         let diag = norm(sub(hi, lo)).max(1e-12);
         let bvh = Bvh::new(triangles.clone());
         let (vpls, subsets): (Vec<Vpl>, Vec<Range<usize>>) = match o.method {
-            RadiosityMethod::All => (generate(light, &bvh, o.vpls, o.seed)?, vec![0..o.vpls]),
+            RadiosityMethod::All => (
+                generate(light, &bvh, o.vpls, o.seed)?,
+                std::iter::once(0..o.vpls).collect(),
+            ),
             RadiosityMethod::Accumulation => {
                 let n = o.vpls / classes;
-                (generate(light, &bvh, n, o.seed)?, vec![0..n])
+                (
+                    generate(light, &bvh, n, o.seed)?,
+                    std::iter::once(0..n).collect(),
+                )
             }
             RadiosityMethod::Interleaved => {
                 let v = generate(light, &bvh, o.vpls, o.seed)?;
