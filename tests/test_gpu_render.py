@@ -100,3 +100,29 @@ def test_gpu_lit_command_and_independent_refusal(tmp_path):
     assert main(["render", "soft-shadows", "--method", "independent", "--size", "16x16", "--backend", "gpu",
                  "-o", str(bad)]) == 2
     assert not bad.exists()
+
+
+@needs_gpu
+@pytest.mark.parametrize("method", ["all", "interleaved"])
+def test_gpu_radiosity_matches_cpu(method):
+    kw = {"vpls": 32, "tile": 2, "method": method, "size": (32, 24), "seed": 1}
+    a = gridweave.lights.radiosity("cornell", backend="gpu", **kw)
+    b = gridweave.lights.radiosity("cornell", backend="cpu", **kw)
+    scale = float(b[..., :3].max())
+    diff = np.abs(a - b)[..., :3]
+    # the same VPLs, classes, clamp and filter; only a VPL's visibility at its shadow edges may
+    # differ (crates/gridweave-gpu/tests/radiosity.rs bounds every pixel by that)
+    assert float(diff.mean()) < 1e-3 * scale
+    assert np.mean(diff.max(axis=2) > 1e-3 * scale) < 0.05
+
+
+@needs_gpu
+def test_gpu_radiosity_command(tmp_path):
+    out = tmp_path / "c.png"
+    assert main(["radiosity", "cornell", "--vpls", "16", "--tile", "2", "--size", "24x24", "--backend", "gpu",
+                 "--quiet", "-o", str(out)]) == 0
+    assert out.exists()
+    bad = tmp_path / "b.png"
+    assert main(["radiosity", "cornell", "--vpls", "2", "--tile", "2", "--size", "24x24", "--backend", "gpu",
+                 "--quiet", "-o", str(bad)]) == 2
+    assert not bad.exists()

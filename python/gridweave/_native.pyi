@@ -104,6 +104,8 @@ def gpu_render_triangles(layout: NativeLayout, triangles: F32, colors: F32, back
 def gpu_render_volume(volume: F32, spacing: list[float], lut: F32, view: list[float], up: list[float] | None,
                       size: tuple[int, int], method: str, planes: int, offsets: F64, bits8: bool = False,
                       early_termination: float = 0.999) -> F32: ...
+def gpu_radiosity(scene: NativeScene, vpls: int, tile: int, method: str, filter: bool, size: tuple[int, int],
+                  seed: int, clamp: float, shadow_res: int | None = None) -> F32: ...
 
 # lights
 DEFAULT_CLAMP: float

@@ -76,6 +76,7 @@ def radiosity(
     size: tuple[int, int] | str = (512, 512),
     seed: int = 0,
     clamp: float = DEFAULT_CLAMP,
+    backend: str = "cpu",
 ) -> np.ndarray:
     """Instant radiosity of a lit scene: ``(H, W, 4)`` float32 linear RGBA.
 
@@ -86,7 +87,9 @@ def radiosity(
     "discontinuity"`` then averages irradiance over the ``tile x tile`` neighbourhood where
     depth and normal agree. ``clamp`` floors the distance in the geometry term at that
     fraction of the scene's diagonal (0: unclamped; the clamp removes the bright spots near
-    VPLs at the cost of some missing light in corners).
+    VPLs at the cost of some missing light in corners). ``backend="gpu"`` renders the VPLs'
+    shadow maps and sums their light through wgpu (:mod:`gridweave.gpu`), the same VPLs, pixel
+    classes, clamp and filter.
 
     Examples
     --------
@@ -106,6 +109,11 @@ def radiosity(
     if not (np.isfinite(c) and 0 <= c < 1):
         raise UsageError(f"clamp must be in [0, 1) (a fraction of the scene's diagonal), got {clamp!r}")
     w, h = parse_size(size)
+    from gridweave import gpu
+
+    if gpu.check_backend(backend) == "gpu":
+        return gpu._call(_native.gpu_radiosity, s.native, int(vpls), int(tile), method, filter == "discontinuity",
+                         (w, h), int(seed), c)
     try:
         return _native.radiosity_image(s.native, int(vpls), int(tile), method, filter == "discontinuity",
                                        (w, h), int(seed), c)

@@ -1,6 +1,7 @@
 //! `benches/gpu_check.sh` runs this: CPU/GPU agreement of the interleave pass at full size,
 //! then frame times of interleaved against accumulation on a triangle scene (1920 × 1080 at
-//! 16 spp), of soft shadows on `soft-shadows` (512 × 512, 16 light samples) and of volume slicing of CThead (512 × 512, 20/60/120 planes, plain against
+//! 16 spp), of soft shadows on `soft-shadows` (512 × 512, 16 light samples), of instant
+//! radiosity on `cornell` (512 × 512, 256 VPLs, tile 4) and of volume slicing of CThead (512 × 512, 20/60/120 planes, plain against
 //! interleaved 2 × 2 classes, and the ray marcher). `--quick` quarters the image sizes.
 //! Times are the best of `--repeat` (default 3) after one warm-up, including the final
 //! read-back of the image.
@@ -202,7 +203,58 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         times[1] / times[0]
     );
 
-    // 4. volumes: CThead (256 × 256 × 113, spacing 1:1:2) sliced at 512 × 512
+    // 4. instant radiosity: `cornell`, 256 VPLs, tile 4: `all` against interleaved + the
+    //    discontinuity filter, GPU and CPU in the same run
+    let cornell = gridweave::lights::cornell_scene();
+    let rsize = if quick { [128, 128] } else { [512, 512] };
+    println!(
+        "\ninstant radiosity (cornell, 256 VPLs, tile 4, VPL maps {0} × {0}), {1} × {2}:",
+        gridweave::lights::vpl_shadow_res(rsize),
+        rsize[0],
+        rsize[1]
+    );
+    let mut times = Vec::new();
+    for (name, method, filter) in [
+        ("all", gridweave::lights::RadiosityMethod::All, false),
+        (
+            "interleaved + filter",
+            gridweave::lights::RadiosityMethod::Interleaved,
+            true,
+        ),
+    ] {
+        let o = gridweave::lights::RadiosityOptions {
+            vpls: 256,
+            tile: 4,
+            method,
+            filter,
+            size: rsize,
+            ..Default::default()
+        };
+        let (t, gpu) = best(repeat, || {
+            gridweave_gpu::radiosity::radiosity(&ctx, &cornell, &o).expect("radiosity")
+        });
+        let s = Instant::now();
+        let cpu = gridweave::lights::radiosity(&cornell, &o)?;
+        let tc = s.elapsed().as_secs_f64();
+        let mad = cpu
+            .iter()
+            .zip(&gpu)
+            .map(|(a, b)| (a - b).abs() as f64)
+            .sum::<f64>()
+            / cpu.len() as f64;
+        println!(
+            "  {name:22} GPU {:8.1} ms  CPU {:8.1} ms (one run)  mean |GPU - CPU| {mad:.1e}",
+            t * 1e3,
+            tc * 1e3
+        );
+        times.push(t);
+    }
+    println!(
+        "  GPU all / interleaved + filter time: {:.2}",
+        times[0] / times[1]
+    );
+
+    // 5. volumes: CThead (256 × 256 × 113, spacing 1:1:2) sliced at 512 × 512
     let Some(path) = arg("--cthead") else {
         println!("\nvolumes: skipped (no --cthead RAW file given)");
         return Ok(());

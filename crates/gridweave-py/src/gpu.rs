@@ -297,7 +297,48 @@ fn gpu_render_volume<'py>(
 }
 
 /// Registers the GPU functions.
+/// Instant radiosity of a lit scene on the GPU: the arguments of `radiosity_image`.
+#[pyfunction]
+#[pyo3(signature = (scene, vpls, tile, method, filter, size, seed, clamp, shadow_res=None))]
+#[allow(clippy::too_many_arguments)]
+fn gpu_radiosity<'py>(
+    py: Python<'py>,
+    scene: &crate::raster::PyScene,
+    vpls: i64,
+    tile: i64,
+    method: &str,
+    filter: bool,
+    size: (i64, i64),
+    seed: u64,
+    clamp: f64,
+    shadow_res: Option<i64>,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    use gridweave::lights::{RadiosityMethod, RadiosityOptions};
+    let o = RadiosityOptions {
+        vpls: crate::count("the number of VPLs", vpls, 1)?,
+        tile: crate::count("the tile", tile, 1)?,
+        method: method.parse::<RadiosityMethod>().map_err(to_py)?,
+        filter,
+        size: [
+            crate::count("width", size.0, 1)?,
+            crate::count("height", size.1, 1)?,
+        ],
+        seed,
+        clamp,
+        shadow_res: shadow_res
+            .map(|r| crate::count("the shadow-map side", r, 1))
+            .transpose()?,
+    };
+    let ctx = context().map_err(gpu_err)?;
+    let s = scene.inner.clone();
+    let img = py
+        .detach(|| gridweave_gpu::radiosity::radiosity(&ctx, &s, &o))
+        .map_err(gpu_err)?;
+    image(py, img, o.size)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(gpu_radiosity, m)?)?;
     m.add_function(wrap_pyfunction!(gpu_adapters, m)?)?;
     m.add_function(wrap_pyfunction!(gpu_adapter, m)?)?;
     m.add_function(wrap_pyfunction!(gpu_interleave, m)?)?;

@@ -49,7 +49,14 @@ fn gpu_render_volume(
     Err(missing())
 }
 
+#[pyfunction]
+#[pyo3(signature = (*_args, **_kwargs))]
+fn gpu_radiosity(_args: &Bound<'_, PyTuple>, _kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+    Err(missing())
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(gpu_radiosity, m)?)?;
     m.add_function(wrap_pyfunction!(gpu_adapters, m)?)?;
     m.add_function(wrap_pyfunction!(gpu_adapter, m)?)?;
     m.add_function(wrap_pyfunction!(gpu_interleave, m)?)?;

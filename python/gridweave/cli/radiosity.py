@@ -41,6 +41,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--metrics", help="write metrics against the 'all' image (JSON)")
     p.add_argument("--no-flip", action="store_true", help="skip the FLIP metric")
     p.add_argument("--quiet", action="store_true")
+    from gridweave.gpu import add_backend_argument
+
+    add_backend_argument(p)
     p.set_defaults(func=run)
 
 
@@ -60,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     scene = Scene(args.scene)
     if not scene.lit:
         raise UsageError(f"scene {scene.name!r} has no area light (try 'cornell' or 'soft-shadows')")
-    kw = dict(vpls=args.vpls, tile=args.tile, size=args.size, seed=args.seed, clamp=args.clamp)
+    kw = dict(vpls=args.vpls, tile=args.tile, size=args.size, seed=args.seed, clamp=args.clamp, backend=args.backend)
     status(f"radiosity of {scene.name} ({args.method}, {args.vpls} VPLs, tile {args.tile}, {args.size})", args.quiet)
     t0 = time.perf_counter()
     img = radiosity(scene, method=args.method, filter=args.filter, **kw)
