@@ -2,8 +2,8 @@
 //! per light sample), the way the CPU grid renderer does them. For a batch of grids:
 //!
 //! 1. every grid's light sample point (the basis pattern's `light` dimensions, mapped by the
-//!    core's [`LitGeometry::light_point`]) renders a hemicube shadow map: 5 layers of one
-//!    depth texture array (the face along the light's normal and four side faces), depth
+//!    core's [`LitGeometry::light_point`]) renders a hemicube shadow map: 5 faces tiled over the
+//!    layers of one depth texture array (the face along the light's normal and four side faces), depth
 //!    stored as near / z;
 //! 2. every grid is rasterized into a layer of a texture array, each sample shaded with the
 //!    layers of its own light sample (the core's bias rule, [`BIAS_TEXELS`] and
@@ -15,7 +15,8 @@
 use crate::context::GpuContext;
 use crate::interleave::{batch_len, GpuInterleaver, GridLayers};
 use crate::shadow::{
-    array_view, hemicube, maps_entry, uniform_array, uniform_entry, v4, Face, ShadowPass, FACES,
+    array_view, frame, hemicube, maps_entry, uniform_array, uniform_entry, v4, Face, ShadowPass,
+    FACES,
 };
 use crate::triangles::{depth_map, depth_state, GridView};
 use bytemuck::Zeroable;
@@ -42,7 +43,9 @@ pub(crate) struct LitParams {
     pub(crate) light_n: [f32; 4],
     pub(crate) radiance: [f32; 4],
     pub(crate) shadow: [f32; 4],
-    pub(crate) faces: [Face; FACES],
+    pub(crate) tiles: [u32; 4],
+    pub(crate) t1: [f32; 4],
+    pub(crate) t2: [f32; 4],
 }
 
 /// A world triangle as the lit shader reads it.
@@ -216,6 +219,7 @@ impl<'a> LitRenderer<'a> {
             usage: wgpu::BufferUsages::STORAGE,
         });
         let faces = hemicube(geo.light.normal());
+        let (t1, t2) = frame(geo.light.normal());
         let c = &geo.camera;
         let l = &geo.light;
         let params = LitParams {
@@ -231,7 +235,9 @@ impl<'a> LitRenderer<'a> {
                 geo.near as f32,
                 res as f32,
             ],
-            faces,
+            tiles: [shadows.tiles(), 0, 0, 0],
+            t1: v4(t1, 0.0),
+            t2: v4(t2, 0.0),
         };
         let params_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("lit params"),

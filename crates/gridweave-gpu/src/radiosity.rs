@@ -1,11 +1,11 @@
 //! Instant radiosity on the GPU: the core's [`RadiosityPlan`] (the VPLs, their split over
 //! the pixel classes, the clamp, the camera's surface points) with the sum of the VPLs' light
-//! on the GPU: batch by batch, every VPL renders its hemicube shadow map into 5 layers of a
-//! depth texture array and a compute pass adds each pixel's irradiance from the VPLs of its
+//! on the GPU: batch by batch, every VPL renders its hemicube shadow map into 5 faces tiled over
+//! the layers of a depth texture array and a compute pass adds each pixel's irradiance from the VPLs of its
 //! subset. The irradiance comes back to the core, which applies the discontinuity filter and
 //! composes the image ([`RadiosityPlan::finish`]).
 use crate::context::GpuContext;
-use crate::shadow::{array_view, hemicube, maps_entry, v4, Face, ShadowPass, FACES};
+use crate::shadow::{array_view, frame, hemicube, maps_entry, v4, Face, ShadowPass, FACES};
 use gridweave::lights::{RadiosityOptions, RadiosityPlan, BIAS_TEXELS, MAX_SLOPE};
 use gridweave::raster::Scene;
 use gridweave::{Error, Result};
@@ -16,8 +16,8 @@ use gridweave::{Error, Result};
 pub(crate) struct RadParams {
     pub(crate) width: u32,
     pub(crate) height: u32,
-    pub(crate) count: u32,
-    pub(crate) pad: u32,
+    pub(crate) subsets: u32,
+    pub(crate) tiles: u32,
     pub(crate) shadow: [f32; 4],
     pub(crate) floor2: [f32; 4],
 }
@@ -37,7 +37,8 @@ pub(crate) struct GpuVpl {
     pub(crate) pos: [f32; 4],
     pub(crate) n: [f32; 4],
     pub(crate) flux: [f32; 4],
-    pub(crate) faces: [Face; FACES],
+    pub(crate) t1: [f32; 4],
+    pub(crate) t2: [f32; 4],
 }
 
 /// The irradiance shader: the hemicube lookup, then the sum.
@@ -136,6 +137,7 @@ pub fn irradiance(
             storage_entry(2, true),
             storage_entry(3, false),
             maps_entry(4, wgpu::ShaderStages::COMPUTE),
+            storage_entry(5, true),
         ],
     });
     let pl = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -151,43 +153,64 @@ pub fn irradiance(
         compilation_options: Default::default(),
         cache: None,
     });
-    // each VPL's subset and weight (the subsets are disjoint ranges)
-    let mut subset = vec![u32::MAX; plan.vpls.len()];
+    // each VPL's subset (the subsets are disjoint ranges of the VPLs)
+    let mut subset = vec![0usize; plan.vpls.len()];
     for (s, r) in plan.subsets.iter().enumerate() {
         for k in r.clone() {
-            subset[k] = s as u32;
+            subset[k] = s;
         }
     }
-    let used: Vec<usize> = (0..plan.vpls.len())
-        .filter(|&k| subset[k] != u32::MAX)
-        .collect();
     let mut enc = dev.create_command_encoder(&Default::default());
     enc.clear_buffer(&irr, 0, None);
     ctx.queue.submit([enc.finish()]);
-    for batch in used.chunks(shadows.batch(ctx)) {
+    let all: Vec<usize> = (0..plan.vpls.len()).collect();
+    for batch in all.chunks(shadows.batch(ctx)) {
+        let (b0, b1) = (batch[0], batch[batch.len() - 1] + 1);
+        // each subset's VPLs in this batch, as batch indices
+        let ranges: Vec<[u32; 2]> = plan
+            .subsets
+            .iter()
+            .map(|r| {
+                let (s, e) = (r.start.max(b0), r.end.min(b1));
+                if s < e {
+                    [(s - b0) as u32, (e - b0) as u32]
+                } else {
+                    [0, 0]
+                }
+            })
+            .collect();
         let vs: Vec<GpuVpl> = batch
             .iter()
             .map(|&k| {
                 let v = &plan.vpls[k];
-                let s = subset[k] as usize;
-                let f = plan.scale(s) / std::f64::consts::PI;
+                let f = plan.scale(subset[k]) / std::f64::consts::PI;
+                let (t1, t2) = frame(v.normal);
                 GpuVpl {
-                    pos: v4(v.position, s as f32),
+                    pos: v4(v.position, 0.0),
                     n: v4(v.normal, 0.0),
                     flux: v4(v.flux.map(|c| c * f), 0.0),
-                    faces: hemicube(v.normal),
+                    t1: v4(t1, 0.0),
+                    t2: v4(t2, 0.0),
                 }
             })
             .collect();
         let origins: Vec<[f64; 3]> = batch.iter().map(|&k| plan.vpls[k].position).collect();
-        let faces: Vec<[Face; FACES]> = vs.iter().map(|v| v.faces).collect();
+        let faces: Vec<[Face; FACES]> = batch
+            .iter()
+            .map(|&k| hemicube(plan.vpls[k].normal))
+            .collect();
+        let rbuf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("subset ranges"),
+            contents: bytemuck::cast_slice(&ranges),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
         let mut enc = dev.create_command_encoder(&Default::default());
         let maps = shadows.encode(ctx, &mut enc, &origins, &faces, plan.near, &[]);
         let params = RadParams {
             width: w as u32,
             height: h as u32,
-            count: vs.len() as u32,
-            pad: 0,
+            subsets: ranges.len() as u32,
+            tiles: shadows.tiles(),
             shadow: [
                 BIAS_TEXELS as f32,
                 MAX_SLOPE as f32,
@@ -230,6 +253,10 @@ pub fn irradiance(
                 wgpu::BindGroupEntry {
                     binding: 4,
                     resource: wgpu::BindingResource::TextureView(&view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: rbuf.as_entire_binding(),
                 },
             ],
         });

@@ -1,8 +1,11 @@
 //! Hemicube shadow maps on the GPU, shared by the soft shadows (one map per light sample) and
 //! instant radiosity (one map per virtual point light): the face along the light's normal and
-//! the upper halves of four side faces, rendered as 5 layers of one `Depth32Float` texture
-//! array per light. The lookup (`shaders/hemicube.wgsl`) follows the CPU `ShadowMap`'s rule:
-//! the face with the largest depth, its texel, and the core's slope-scaled bias.
+//! the upper halves of four side faces. The faces of a batch of lights are tiles of the layers
+//! of one `Depth32Float` texture array: face F (light F / 5) is tile F mod t² of layer F / t²,
+//! t × t tiles a layer, so one render pass draws a whole layer of faces (a render pass costs
+//! more than a small face: lavapipe spends most of a 32-texel face's time on the pass). The
+//! lookup (`shaders/hemicube.wgsl`) follows the CPU `ShadowMap`'s rule: the face with the
+//! largest depth, its texel, and the core's slope-scaled bias.
 use crate::context::GpuContext;
 use gridweave::lights::WorldTriangle;
 use gridweave::Result;
@@ -56,14 +59,7 @@ pub(crate) fn v4(v: [f64; 3], w: f32) -> [f32; 4] {
 /// The hemicube around unit `n`: the face along n (right t1, down t2), then the faces along
 /// ±t1 and ±t2 with down = −n, so their upper rows look into the hemisphere.
 pub(crate) fn hemicube(n: [f64; 3]) -> [Face; FACES] {
-    // the axis least aligned with n
-    let k = (0..3)
-        .min_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))
-        .unwrap_or(0);
-    let mut a = [0.0; 3];
-    a[k] = 1.0;
-    let t1 = normalize(cross(n, a));
-    let t2 = cross(n, t1);
+    let (t1, t2) = frame(n);
     let neg = |v: [f64; 3]| v.map(|c| -c);
     let mut faces = [Face {
         r: v4(t1, 0.0),
@@ -79,6 +75,18 @@ pub(crate) fn hemicube(n: [f64; 3]) -> [Face; FACES] {
         };
     }
     faces
+}
+
+/// The hemicube's tangents (t1, t2 = n × t1) around unit `n`: t1 ⟂ the axis least aligned
+/// with n. The lookup (`hemicube.wgsl`) derives every face's axes from n, t1 and t2.
+pub(crate) fn frame(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let k = (0..3)
+        .min_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))
+        .unwrap_or(0);
+    let mut a = [0.0; 3];
+    a[k] = 1.0;
+    let t1 = normalize(cross(n, a));
+    (t1, cross(n, t1))
 }
 
 /// Rows of a side face that lookups reach (the shader's `side_rows`).
@@ -140,7 +148,12 @@ pub(crate) struct ShadowPass {
     world: wgpu::Buffer,
     vertices: u32,
     res: u32,
+    /// Tiles per layer side.
+    tiles: u32,
 }
+
+/// Largest layer side of the tiled faces.
+const MAX_LAYER_SIDE: u32 = 2048;
 
 impl ShadowPass {
     /// The pass over the world triangles `tris`, faces of `res` × `res` texels.
@@ -226,19 +239,27 @@ impl ShadowPass {
             world: buf,
             vertices: world.len() as u32,
             res,
+            tiles: (MAX_LAYER_SIDE.min(ctx.max_texture_2d()) / res).max(1),
         })
     }
 
-    /// Lights whose maps one batch holds: `budget` bytes of layers and the adapter's layer
-    /// limit.
+    /// Tiles per layer side (the lookups' `tiles`).
+    pub(crate) fn tiles(&self) -> u32 {
+        self.tiles
+    }
+
+    /// Lights whose maps one batch holds: [`MAP_BUDGET`] bytes of layers and the adapter's
+    /// layer limit.
     pub(crate) fn batch(&self, ctx: &GpuContext) -> usize {
         let per = FACES as u64 * self.res as u64 * self.res as u64 * 4;
-        ((MAP_BUDGET / per).max(1) as usize).min((ctx.max_layers() as usize / FACES).max(1))
+        let per_layer = (self.tiles * self.tiles) as usize;
+        ((MAP_BUDGET / per).max(1) as usize)
+            .min((ctx.max_layers() as usize * per_layer / FACES).max(1))
     }
 
     /// Encodes the maps of the lights at `origins` with hemicube axes `faces` (one set per
-    /// light) into a new depth texture array (light k in layers 5k..5k + 5); lights marked
-    /// in `skip` keep empty maps.
+    /// light) into a new depth texture array (light k in faces 5k..5k + 5, tiled as the module
+    /// says); lights marked in `skip` keep empty maps.
     pub(crate) fn encode(
         &self,
         ctx: &GpuContext,
@@ -251,12 +272,19 @@ impl ShadowPass {
         let dev = &ctx.device;
         let res = self.res;
         let n = origins.len();
+        let per_layer = (self.tiles * self.tiles) as usize;
+        let layers = (n * FACES).div_ceil(per_layer).max(1);
+        let side = res * self.tiles.min((n * FACES) as u32).max(1);
         let maps = dev.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow maps"),
             size: wgpu::Extent3d {
-                width: res,
-                height: res,
-                depth_or_array_layers: (n * FACES).max(1) as u32,
+                width: side,
+                height: if layers > 1 {
+                    side
+                } else {
+                    res * ((n * FACES) as u32).div_ceil(self.tiles).max(1)
+                },
+                depth_or_array_layers: layers as u32,
             },
             mip_level_count: 1,
             sample_count: 1,
@@ -290,39 +318,45 @@ impl ShadowPass {
                 }),
             }],
         });
-        for k in 0..n {
-            for f in 0..FACES {
-                let layer = (k * FACES + f) as u32;
-                let view = maps.create_view(&wgpu::TextureViewDescriptor {
-                    dimension: Some(wgpu::TextureViewDimension::D2),
-                    base_array_layer: layer,
-                    array_layer_count: Some(1),
-                    ..Default::default()
-                });
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("shadow map"),
-                    color_attachments: &[],
-                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view: &view,
-                        depth_ops: Some(wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(0.0),
-                            store: wgpu::StoreOp::Store,
-                        }),
-                        stencil_ops: None,
+        for layer in 0..layers {
+            let view = maps.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: layer as u32,
+                array_layer_count: Some(1),
+                ..Default::default()
+            });
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadow maps"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(0.0),
+                        store: wgpu::StoreOp::Store,
                     }),
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
-                if skip.get(k).copied().unwrap_or(false) || self.vertices == 0 {
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if self.vertices == 0 {
+                continue;
+            }
+            pass.set_pipeline(&self.pipeline);
+            pass.set_vertex_buffer(0, self.world.slice(..));
+            for face in layer * per_layer..((layer + 1) * per_layer).min(n * FACES) {
+                let (k, f) = (face / FACES, face % FACES);
+                if skip.get(k).copied().unwrap_or(false) {
                     continue;
                 }
-                pass.set_pipeline(&self.pipeline);
-                pass.set_viewport(0.0, 0.0, res as f32, res as f32, 0.0, 1.0);
+                let t = (face % per_layer) as u32;
+                let (x, y) = ((t % self.tiles) * res, (t / self.tiles) * res);
+                // the scissor keeps every face inside its tile
+                pass.set_viewport(x as f32, y as f32, res as f32, res as f32, 0.0, 1.0);
                 let rows = if f == 0 { res } else { side_rows(res) };
-                pass.set_scissor_rect(0, 0, res, rows);
-                pass.set_bind_group(0, &bg, &[(layer as u64 * stride) as u32]);
-                pass.set_vertex_buffer(0, self.world.slice(..));
+                pass.set_scissor_rect(x, y, res, rows);
+                pass.set_bind_group(0, &bg, &[(face as u64 * stride) as u32]);
                 pass.draw(0..self.vertices, 0..1);
             }
         }

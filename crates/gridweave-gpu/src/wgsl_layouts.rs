@@ -111,7 +111,7 @@ fn volume_structs_agree() {
 #[test]
 fn lit_structs_agree() {
     use crate::lit::{LitGrid as G, LitParams as P, Tri as T};
-    use crate::shadow::{Face as F, ShadowFace as S};
+    use crate::shadow::ShadowFace as S;
     use crate::triangles::GridView;
     check(
         include_str!("shaders/shadow.wgsl"),
@@ -141,16 +141,6 @@ fn lit_structs_agree() {
     );
     check(
         src,
-        "Face",
-        size_of::<F>(),
-        &[
-            ("r", offset_of!(F, r)),
-            ("d", offset_of!(F, d)),
-            ("f", offset_of!(F, f)),
-        ],
-    );
-    check(
-        src,
         "LitParams",
         size_of::<P>(),
         &[
@@ -161,7 +151,9 @@ fn lit_structs_agree() {
             ("light_n", offset_of!(P, light_n)),
             ("radiance", offset_of!(P, radiance)),
             ("shadow", offset_of!(P, shadow)),
-            ("faces", offset_of!(P, faces)),
+            ("tiles", offset_of!(P, tiles)),
+            ("t1", offset_of!(P, t1)),
+            ("t2", offset_of!(P, t2)),
         ],
     );
     check(
@@ -172,6 +164,43 @@ fn lit_structs_agree() {
             ("v0", offset_of!(T, v0)),
             ("n", offset_of!(T, n)),
             ("color", offset_of!(T, color)),
+        ],
+    );
+}
+
+#[test]
+fn radiosity_structs_agree() {
+    use crate::radiosity::{GpuVpl as V, Pixel as X, RadParams as P};
+    let src = crate::radiosity::RADIOSITY_WGSL;
+    check(
+        src,
+        "RadParams",
+        size_of::<P>(),
+        &[
+            ("width", offset_of!(P, width)),
+            ("height", offset_of!(P, height)),
+            ("subsets", offset_of!(P, subsets)),
+            ("tiles", offset_of!(P, tiles)),
+            ("shadow", offset_of!(P, shadow)),
+            ("floor2", offset_of!(P, floor2)),
+        ],
+    );
+    check(
+        src,
+        "Pixel",
+        size_of::<X>(),
+        &[("p", offset_of!(X, p)), ("n", offset_of!(X, n))],
+    );
+    check(
+        src,
+        "GpuVpl",
+        size_of::<V>(),
+        &[
+            ("pos", offset_of!(V, pos)),
+            ("n", offset_of!(V, n)),
+            ("flux", offset_of!(V, flux)),
+            ("t1", offset_of!(V, t1)),
+            ("t2", offset_of!(V, t2)),
         ],
     );
 }

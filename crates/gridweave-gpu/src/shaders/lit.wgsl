@@ -1,14 +1,14 @@
 // Soft shadows: one grid of a lit scene (grid_view.wgsl and hemicube.wgsl come first). Each fragment stands
 // for one grid sample: the camera ray through the sample's screen position meets the plane
 // of the world triangle the rasterizer found there; a shaded (Lambertian) triangle is lit
-// by the grid's light sample point when the hemicube shadow map of that point (5 layers of
+// by the grid's light sample point when the hemicube shadow map of that point (5 faces in
 // the depth array) sees it, with the CPU shadow map's slope-scaled bias.
 
 struct LitGrid {
     view: GridView,
     // xyz: the grid's light sample point
     light: vec4<f32>,
-    // x: the first of the grid's 5 shadow-map layers
+    // x: the first of the grid's 5 shadow-map faces
     layer: vec4<u32>,
 }
 
@@ -23,8 +23,11 @@ struct LitParams {
     radiance: vec4<f32>,
     // bias in texels, largest slope factor, near distance, face side in texels
     shadow: vec4<f32>,
-    // the hemicube: the face along the light normal, then four side faces (upper halves)
-    faces: array<Face, 5>,
+    // x: shadow-map tiles per layer side
+    tiles: vec4<u32>,
+    // the hemicube's tangents t1, t2 = n x t1 (hemicube.wgsl)
+    t1: vec4<f32>,
+    t2: vec4<f32>,
 }
 
 struct Tri {
@@ -75,7 +78,7 @@ fn fs(in: VOut) -> @location(0) vec4<f32> {
     }
     let black = vec4<f32>(0.0, 0.0, 0.0, t.color.w);
     let y = grid.light.xyz;
-    if (!hemicube_visible(p - y, n, lit.light_n.xyz, lit.faces, grid.layer.x, lit.shadow)) {
+    if (!hemicube_visible(p - y, n, lit.light_n.xyz, lit.t1.xyz, lit.t2.xyz, grid.layer.x, lit.shadow, lit.tiles.x)) {
         return black;
     }
     // rho / pi * L * A * cos cos' / r^2: the one-sample estimate of the CPU renderer
