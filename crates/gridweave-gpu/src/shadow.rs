@@ -2,8 +2,8 @@
 //! instant radiosity (one map per virtual point light): the face along the light's normal and
 //! the upper halves of four side faces. The faces of a batch of lights are tiles of the layers
 //! of one `Depth32Float` texture array: face F (light F / 5) is tile F mod t² of layer F / t²,
-//! t × t tiles a layer, so one render pass draws a whole layer of faces (a render pass costs
-//! more than a small face: lavapipe spends most of a 32-texel face's time on the pass). The
+//! t × t tiles a layer, so one render pass draws a whole layer of faces instead of one pass per
+//! face (passes have a fixed cost on a GPU; on lavapipe it was not measurable). The
 //! lookup (`shaders/hemicube.wgsl`) follows the CPU `ShadowMap`'s rule: the face with the
 //! largest depth, its texel, and the core's slope-scaled bias.
 use crate::context::GpuContext;
