@@ -1,17 +1,19 @@
 //! Lit scenes on the GPU: soft shadows from an area light (Brotman & Badler's one shadow map
-//! per light sample), the way the CPU grid renderer does them. For a batch of grids:
+//! per light sample), with the CPU grid renderer's light samples and shading. For a batch of
+//! grids:
 //!
 //! 1. every grid's light sample point (the basis pattern's `light` dimensions, mapped by the
-//!    core's [`LitGeometry::light_point`]) renders a hemicube shadow map: 5 faces tiled over the
-//!    layers of one depth texture array (the face along the light's normal and four side faces), depth
-//!    stored as near / z;
+//!    core's [`LitGeometry::light_point`]) renders a hemicube shadow map: 5 faces (along the
+//!    light's normal and four side faces) tiled over the layers of one depth texture array,
+//!    depth stored as near / z;
 //! 2. every grid is rasterized into a layer of a texture array, each sample shaded with the
-//!    layers of its own light sample (the core's bias rule, [`BIAS_TEXELS`] and
+//!    faces of its own light sample (the core's bias rule, [`BIAS_TEXELS`] and
 //!    [`MAX_SLOPE`]);
 //! 3. the same compute interleave pass as the unlit scenes adds the layers into the image.
 //!
-//! The hemicube is this backend's projection; the light samples, the camera's triangles and
-//! rays, the near distance, the map side and the bias rule are the core's.
+//! The hemicube (and its side, [`hemicube_res`]) is this backend's projection; the light
+//! samples, the camera's triangles and rays, the near distance, the hemicube frame and the
+//! bias rule are the core's.
 use crate::context::GpuContext;
 use crate::interleave::{batch_len, GpuInterleaver, GridLayers};
 use crate::shadow::{
@@ -64,6 +66,17 @@ struct CameraVertex {
     id: u32,
 }
 
+/// Smallest and largest hemicube side of a light sample.
+const HEMICUBE_RES: (usize, usize) = (256, 2048);
+
+/// The hemicube side of the light samples of an image of `size`: its longer side, within
+/// [256, 2048], the same for every method. (The CPU fits one frustum to the receivers with a
+/// texel budget per shaded sample instead; a hemicube spends its texels on the whole
+/// hemisphere, so it needs about this many to resolve the thin occluders as finely.)
+pub fn hemicube_res(size: [usize; 2]) -> usize {
+    size[0].max(size[1]).clamp(HEMICUBE_RES.0, HEMICUBE_RES.1)
+}
+
 /// The lit shader: the shared grid projection, then the shading.
 pub(crate) const LIT_WGSL: &str = concat!(
     include_str!("shaders/grid_view.wgsl"),
@@ -98,8 +111,9 @@ impl<'a> LitRenderer<'a> {
     ) -> Result<Self> {
         use wgpu::util::DeviceExt;
         let geo = LitGeometry::new(scene, size)?;
-        let shadows = ShadowPass::new(ctx, &geo.triangles, geo.shadow_res)?;
-        let res = geo.shadow_res as u32;
+        let res = hemicube_res(size);
+        let shadows = ShadowPass::new(ctx, &geo.triangles, res)?;
+        let res = res as u32;
         let dev = &ctx.device;
         // the lit pass: camera grids shaded with their light sample's maps
         let lit_module = ctx.shader("lit", LIT_WGSL);
@@ -264,7 +278,7 @@ impl<'a> LitRenderer<'a> {
 
     /// The shadow-map side in texels.
     pub fn shadow_res(&self) -> usize {
-        self.geo.shadow_res
+        hemicube_res(self.size)
     }
 
     /// Grids per batch: bounded by the grid layers' and the shadow maps' memory and by the

@@ -47,10 +47,6 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-fn normalize(a: [f64; 3]) -> [f64; 3] {
-    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    a.map(|c| c / l)
-}
 
 pub(crate) fn v4(v: [f64; 3], w: f32) -> [f32; 4] {
     [v[0] as f32, v[1] as f32, v[2] as f32, w]
@@ -77,21 +73,17 @@ pub(crate) fn hemicube(n: [f64; 3]) -> [Face; FACES] {
     faces
 }
 
-/// The hemicube's tangents (t1, t2 = n × t1) around unit `n`: t1 ⟂ the axis least aligned
-/// with n. The lookup (`hemicube.wgsl`) derives every face's axes from n, t1 and t2.
+/// The hemicube's tangents (t1, t2 = n × t1) around unit `n`: the CPU hemicube's frame
+/// ([`tangents`](gridweave::lights::tangents)), so both orient their faces alike. The lookup
+/// (`hemicube.wgsl`) derives every face's axes from n, t1 and t2.
 pub(crate) fn frame(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
-    let k = (0..3)
-        .min_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))
-        .unwrap_or(0);
-    let mut a = [0.0; 3];
-    a[k] = 1.0;
-    let t1 = normalize(cross(n, a));
-    (t1, cross(n, t1))
+    gridweave::lights::tangents(n)
 }
 
-/// Rows of a side face that lookups reach (the shader's `side_rows`).
+/// Rows of a side face: its upper half, where the hemisphere is (the shader's `side_rows`,
+/// the CPU hemicube's).
 pub(crate) fn side_rows(res: u32) -> u32 {
-    res.min(res / 2 + 1)
+    res.div_ceil(2)
 }
 
 /// A uniform buffer of `items` at the adapter's dynamic-offset alignment; returns it and
@@ -395,7 +387,8 @@ mod tests {
 
     #[test]
     fn hemicube_faces_are_orthonormal_and_cover_the_hemisphere() {
-        let n = normalize([0.3, -1.0, 0.2]);
+        let l = (0.09f64 + 1.0 + 0.04).sqrt();
+        let n = [0.3 / l, -1.0 / l, 0.2 / l];
         let faces = hemicube(n);
         let f3 = |v: [f32; 4]| [v[0] as f64, v[1] as f64, v[2] as f64];
         for f in &faces {
@@ -410,7 +403,8 @@ mod tests {
         // every side face's down axis points away from the light: its upper rows see the
         // hemisphere in front of it
         assert!(faces[1..].iter().all(|f| dot(f3(f.d), n) < -0.999));
-        assert_eq!(side_rows(256), 129);
+        assert_eq!(side_rows(256), 128);
+        assert_eq!(side_rows(255), 128);
         assert_eq!(side_rows(1), 1);
     }
 }

@@ -7,10 +7,14 @@
 //! differ only
 //! - at a camera edge: within `spacing / 16 + 1/256` pixels of a screen triangle's edge (the
 //!   raster agreement test's rule), or
-//! - at a shadow edge: where the CPU shadow map's visibility is not constant within two texel
-//!   footprints around the sample's surface point (a silhouette texel covered by one
-//!   rasterizer and not the other, or a lookup falling into the neighbouring texel, moves a
-//!   shadow boundary by less than one texel).
+//! - at a shadow edge of either side's map: the GPU renders a hemicube (side
+//!   `hemicube_res`), the CPU a frustum fitted to the receivers (with shadow rays where it does
+//!   not reach). A silhouette texel covered by one rasterizer and not the other, a lookup
+//!   falling into the neighbouring texel, or the two maps' different texels move a shadow
+//!   boundary by less than a texel of the coarser map; so a sample may differ where the
+//!   visibility of the CPU's fitted map or of the CPU's hemicube of the GPU's side and frame
+//!   (the same projection as the GPU's, rasterized by the CPU's rules) is not constant within
+//!   two of its texel footprints around the sample's surface point.
 //!
 //! Every other sample (the interior) must agree to f32 shading accuracy, 1e-4 relative (about
 //! a thousand f32 roundings of headroom over the dozen operations of the shading). At the
@@ -19,7 +23,9 @@
 //! difference is at most the samples' summed differences divided by the samples per pixel.
 mod common;
 use common::ambiguous;
-use gridweave::lights::{soft_shadows_scene, Bvh, LitGeometry, LitGridRaster, ShadowMap};
+use gridweave::lights::{
+    shadow_texels, soft_shadows_scene, Bvh, LitGeometry, LitGridRaster, ShadowMap,
+};
 use gridweave::raster::Scene;
 use gridweave::{Filter, GridRenderer, Layout, Method, PatternKind};
 use gridweave_gpu::LitRenderer;
@@ -50,9 +56,16 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-/// True when the CPU map's visibility changes within two texel footprints of the surface
-/// point the camera ray through `pos` meets (on a shaded triangle facing the light).
-fn shadow_edge(geo: &LitGeometry, bvh: &Bvh, map: &ShadowMap, y: [f64; 3], pos: [f64; 2]) -> bool {
+/// True when a map's visibility (a shadow ray where it gives no answer) changes within two of
+/// its texel footprints of the surface point the camera ray through `pos` meets (on a shaded
+/// triangle).
+fn shadow_edge(
+    geo: &LitGeometry,
+    bvh: &Bvh,
+    maps: &[ShadowMap],
+    y: [f64; 3],
+    pos: [f64; 2],
+) -> bool {
     let c = &geo.camera;
     let d = c.direction(pos[0], pos[1]);
     let Some(hit) = bvh.nearest(c.eye, d, 0.0, f64::INFINITY) else {
@@ -71,8 +84,6 @@ fn shadow_edge(geo: &LitGeometry, bvh: &Bvh, map: &ShadowMap, y: [f64; 3], pos: 
     let to_light = sub(y, p);
     let r = dot(to_light, to_light).sqrt();
     let cos = (dot(n, to_light) / r).abs().max(0.2);
-    // a texel spans at most r · (2 / res) · 3 across the line of sight (the face's corner)
-    let rho = 2.0 * r * 6.0 / map.res() as f64 / cos;
     let a = if n[0].abs() < 0.6 {
         [1.0, 0.0, 0.0]
     } else {
@@ -80,18 +91,21 @@ fn shadow_edge(geo: &LitGeometry, bvh: &Bvh, map: &ShadowMap, y: [f64; 3], pos: 
     };
     let e1 = unit(cross(n, a));
     let e2 = cross(n, e1);
-    let v0 = map.visible(p, n);
-    for radius in [0.5 * rho, rho] {
-        for k in 0..8 {
-            let phi = k as f64 * std::f64::consts::FRAC_PI_4;
-            let (s, co) = phi.sin_cos();
-            let q = [0, 1, 2].map(|i| p[i] + radius * (co * e1[i] + s * e2[i]));
-            if map.visible(q, n) != v0 {
-                return true;
-            }
-        }
-    }
-    false
+    let ray = |q: [f64; 3]| !bvh.occluded(q, sub(y, q), 1e-6, 1.0 - 1e-6);
+    maps.iter().any(|map| {
+        let vis = |q: [f64; 3]| map.visible(q, n).unwrap_or_else(|| ray(q));
+        // a texel spans at most r · texel_tan · 3 across the line of sight (a hemicube face's
+        // corner; less for a fitted frustum, whose tangents stay within MAX_TAN)
+        let rho = 2.0 * r * 3.0 * map.texel_tan() / cos;
+        let v0 = vis(p);
+        [0.5 * rho, rho].iter().any(|&radius| {
+            (0..8).any(|k| {
+                let (s, co) = (k as f64 * std::f64::consts::FRAC_PI_4).sin_cos();
+                let q = [0, 1, 2].map(|i| p[i] + radius * (co * e1[i] + s * e2[i]));
+                vis(q) != v0
+            })
+        })
+    })
 }
 
 struct Stats {
@@ -126,18 +140,28 @@ fn agree(ctx: &gridweave_gpu::GpuContext, scene: &Scene, layout: &Layout, spp: u
     }
     for (g, a, b) in &grids {
         let y = geo.light_point(&g.extra);
-        let map = ShadowMap::new(
-            &geo.triangles,
-            y,
-            geo.light.normal(),
-            geo.shadow_res,
-            geo.near,
-        );
+        let maps = [
+            ShadowMap::new(
+                &geo.triangles,
+                y,
+                geo.light.normal(),
+                gpu.shadow_res(),
+                geo.near,
+            ),
+            ShadowMap::fitted(
+                &geo.triangles,
+                y,
+                geo.light.normal(),
+                &geo.receivers,
+                shadow_texels(g.len()),
+                geo.near,
+            ),
+        ];
         let eps = g.spacing[0].max(g.spacing[1]) / 16.0 + 1.0 / 256.0;
         for s in 0..g.len() {
             let pos = g.position(s % g.size[0], s / g.size[0]);
             let (sa, sb) = (&a[s * 4..s * 4 + 4], &b[s * 4..s * 4 + 4]);
-            let edge = ambiguous(&geo.screen, pos, eps) || shadow_edge(&geo, &bvh, &map, y, pos);
+            let edge = ambiguous(&geo.screen, pos, eps) || shadow_edge(&geo, &bvh, &maps, y, pos);
             st.samples += 1;
             sample_diff += sa[..3]
                 .iter()
@@ -214,8 +238,9 @@ fn soft_shadows_agree_with_the_cpu_accumulation_buffer() {
         &layout(Method::Accumulation, 8, 1.0, [64, 48], 3),
         8,
     );
-    // the edge rule explains the differences; the edges themselves are a minority of samples
-    assert!(st.edge_samples * 4 < st.samples);
+    // the edge rule explains the differences and leaves most samples to the tight check (a
+    // test whose edge band covered everything would check nothing)
+    assert!(st.edge_samples * 2 < st.samples);
 }
 
 #[test]
@@ -228,7 +253,7 @@ fn soft_shadows_agree_with_the_cpu_interleaved() {
         &layout(Method::Interleaved, 4, 2.0, [64, 48], 5),
         4,
     );
-    assert!(st.edge_samples * 4 < st.samples);
+    assert!(st.edge_samples * 2 < st.samples);
 }
 
 #[test]

@@ -49,12 +49,12 @@ fn shadow_edge(map: &ShadowMap, v: &Vpl, p: [f64; 3], n: [f64; 3]) -> bool {
     };
     let e1 = unit(cross(n, a));
     let e2 = cross(n, e1);
-    let v0 = map.visible(p, n);
+    let v0 = map.visible(p, n) != Some(false);
     [0.5 * rho, rho].iter().any(|&radius| {
         (0..8).any(|k| {
             let (s, c) = (k as f64 * std::f64::consts::FRAC_PI_4).sin_cos();
             let q = [0, 1, 2].map(|i| p[i] + radius * (c * e1[i] + s * e2[i]));
-            map.visible(q, n) != v0
+            (map.visible(q, n) != Some(false)) != v0
         })
     })
 }
@@ -92,7 +92,7 @@ fn cpu_sum_and_bound(plan: &RadiosityPlan, w: usize) -> (Vec<[f64; 3]>, Vec<[f64
                 }
                 let g = cv * cx / r2.max(plan.floor2) / PI * plan.scale(s);
                 let at_edge = shadow_edge(&maps[vi], v, sp.p, sp.n);
-                let lit = maps[vi].visible(sp.p, sp.n);
+                let lit = maps[vi].visible(sp.p, sp.n) != Some(false);
                 for c in 0..3 {
                     if lit {
                         e[c] += v.flux[c] * g;

@@ -2,9 +2,9 @@
 // F mod tiles^2 of layer F / tiles^2, tiles x tiles tiles a layer. The shader that includes
 // this declares the map array as `maps: texture_depth_2d_array`.
 
-// Rows of a side face that lookups reach (the upper half and the centre row).
+// Rows of a side face: its upper half, where the hemisphere is.
 fn side_rows(res: u32) -> u32 {
-    return min(res, res / 2u + 1u);
+    return (res + 1u) / 2u;
 }
 
 // The CPU ShadowMap::visible rule for a receiver at v from the light (v = p - light) with
@@ -12,9 +12,10 @@ fn side_rows(res: u32) -> u32 {
 // `hemicube`: face 0 along n with right t1 and down t2, faces 1-4 along t1, -t1, t2, -t2 with
 // down -n and right down x forward), stored as faces face0..: false behind the light's
 // hemisphere; else the face with the largest depth z (the first on a tie), its texel, and
-// z <= stored + bias with bias = BIAS_TEXELS * texel footprint * (1 + tan theta) + 1e-6 z
-// (tan theta of the receiver's tilt, capped). shadow: bias in texels, largest slope factor,
-// near distance, face side in texels.
+// z <= stored + bias with bias = BIAS_TEXELS * (z * texel + the change of the receiver's own
+// plane's depth over one texel) + 1e-6 z, texel = 2 / res in tangent units, the receiver's
+// tilt capped at MAX_SLOPE. shadow: bias in texels, MAX_SLOPE, near distance, face side in
+// texels.
 fn hemicube_visible(v: vec3<f32>, np: vec3<f32>, n: vec3<f32>, t1: vec3<f32>, t2: vec3<f32>, face0: u32, shadow: vec4<f32>, tiles: u32) -> bool {
     let a = dot(v, n);
     if (a < 0.0) {
@@ -23,33 +24,47 @@ fn hemicube_visible(v: vec3<f32>, np: vec3<f32>, n: vec3<f32>, t1: vec3<f32>, t2
     let b = dot(v, t1);
     let c = dot(v, t2);
     // (depth, right, down) along each face: r . v and d . v from the frame
+    // the receiver's normal in the same frame: its components along each face's r and d
+    let na = dot(np, n);
+    let nb = dot(np, t1);
+    let nc = dot(np, t2);
     var k = 0u;
     var z = a;
     var rx = b;
     var dy = c;
+    var nr = nb;
+    var nd = nc;
     if (b > z) {
         k = 1u;
         z = b;
         rx = -c;
         dy = -a;
+        nr = -nc;
+        nd = -na;
     }
     if (-b > z) {
         k = 2u;
         z = -b;
         rx = c;
         dy = -a;
+        nr = nc;
+        nd = -na;
     }
     if (c > z) {
         k = 3u;
         z = c;
         rx = b;
         dy = -a;
+        nr = nb;
+        nd = -na;
     }
     if (-c > z) {
         k = 4u;
         z = -c;
         rx = -b;
         dy = -a;
+        nr = -nb;
+        nd = -na;
     }
     if (z <= 0.0) {
         return true;
@@ -73,9 +88,13 @@ fn hemicube_visible(v: vec3<f32>, np: vec3<f32>, n: vec3<f32>, t1: vec3<f32>, t2
         return true;
     }
     let stored = shadow.z / d;
-    let cos_t = max(abs(dot(np, v)) / length(v), 1e-6);
-    let tan_t = min(sqrt(max(1.0 - cos_t * cos_t, 0.0)) / cos_t, shadow.y);
-    let texel = z * (2.0 / res) * (1.0 + sx * sx + sy * sy);
-    let bias = shadow.x * texel * (1.0 + tan_t) + 1e-6 * z;
+    // the receiver's plane seen through this face has 1/z affine in the tangents with
+    // gradient (np.r, np.d) / (np.v): over one texel its depth changes by
+    // z^2 texel |(np.r, np.d)| / |np.v| (the CPU ShadowMap's rule)
+    let texel = 2.0 / res;
+    let len = length(v);
+    let cos_t = max(abs(dot(np, v)) / len, 1.0 / sqrt(1.0 + shadow.y * shadow.y));
+    let slope = z * z * texel * sqrt(nr * nr + nd * nd) / (len * cos_t);
+    let bias = shadow.x * (z * texel + slope) + 1e-6 * z;
     return z <= stored + bias;
 }

@@ -2,15 +2,16 @@
 //! taken from the same definitions: the world triangles, the camera's screen triangles (the
 //! one projection path) tagged with the world triangle each comes from, the pinhole camera's
 //! rays, the light sample points of the basis pattern's `light` dimensions, the shadow maps'
-//! near distance and side. The bias rule's constants are [`BIAS_TEXELS`](super::BIAS_TEXELS)
-//! and [`MAX_SLOPE`](super::MAX_SLOPE). For instant radiosity, [`RadiosityPlan`]: the VPLs,
+//! near distance, the receivers the camera sees (the input of the CPU's fitted maps). The
+//! bias rule's constants are [`BIAS_TEXELS`](super::BIAS_TEXELS) and
+//! [`MAX_SLOPE`](super::MAX_SLOPE), a hemicube's frame is [`tangents`](super::tangents). For instant radiosity, [`RadiosityPlan`]: the VPLs,
 //! their split over the pixel classes, the clamp, the camera's surface points and the final
 //! filter and composition of [`radiosity`](super::radiosity), around a backend's sum of the
 //! VPLs' light.
 use super::area::AreaLight;
 use super::bvh::Bvh;
 use super::camera::{Primary, SurfacePoint};
-use super::direct::{light_sample, shadow_res, NEAR};
+use super::direct::{light_sample, NEAR};
 use super::discontinuity::DiscontinuityFilter;
 use super::geometry::{bounds, world_triangles, WorldTriangle};
 use super::radiosity::{vpl_shadow_res, RadiosityMethod, RadiosityOptions, MAX_TILE};
@@ -59,8 +60,9 @@ pub struct LitGeometry {
     pub camera: PinholeRays,
     /// Nearest distance a shadow map keeps.
     pub near: f64,
-    /// Shadow-map side of a light sample for this image size.
-    pub shadow_res: usize,
+    /// The parts of the shaded triangles in the camera's view (convex polygons): the
+    /// receivers a shadow map must cover.
+    pub receivers: Vec<Vec<[f64; 3]>>,
 }
 
 impl LitGeometry {
@@ -94,8 +96,10 @@ impl LitGeometry {
                 id += 1;
             }
         }
+        let receivers = Primary::new(scene, size).receivers(&triangles, size);
         Ok(LitGeometry {
             light,
+            receivers,
             triangles,
             screen,
             source,
@@ -106,7 +110,6 @@ impl LitGeometry {
                 dy: sub(d2, d0),
             },
             near: NEAR * diag,
-            shadow_res: shadow_res(size),
         })
     }
 
@@ -241,7 +244,13 @@ impl RadiosityPlan {
             tile: m,
             floor2: (o.clamp * diag).powi(2),
             near: NEAR * diag,
-            shadow_res: o.shadow_res.unwrap_or_else(|| vpl_shadow_res(o.size)),
+            shadow_res: o.shadow_res.unwrap_or_else(|| {
+                // the pixels each VPL shades
+                vpl_shadow_res(match o.method {
+                    RadiosityMethod::Interleaved => (w * h).div_ceil(classes),
+                    _ => w * h,
+                })
+            }),
             triangles,
             points,
             ids,
@@ -344,7 +353,7 @@ mod tests {
                     let r = r2.sqrt();
                     let cv = crate::raster::dot(v.normal, d) / r;
                     let cx = -crate::raster::dot(sp.n, d) / r;
-                    if cv > 0.0 && cx > 0.0 && maps[vi].visible(sp.p, sp.n) {
+                    if cv > 0.0 && cx > 0.0 && maps[vi].visible(sp.p, sp.n) != Some(false) {
                         let g = cv * cx / r2.max(plan.floor2) / PI * plan.scale(s);
                         for c in 0..3 {
                             acc[c] += v.flux[c] * g;
