@@ -4,7 +4,7 @@
 //! radiosity on `cornell` (512 × 512, 256 VPLs, tile 4) and of volume slicing of CThead (512 × 512, 20/60/120 planes, plain against
 //! interleaved 2 × 2 classes, and the ray marcher). `--quick` quarters the image sizes.
 //! Times are the best of `--repeat` (default 3) after one warm-up, including the final
-//! read-back of the image.
+//! read-back of the image. `--lights` runs only the soft shadows and instant radiosity.
 use gridweave::volume::{Camera, Projection, VolumeView};
 use gridweave::{Filter, Grid, Interleaver, Layout, Method, PatternKind};
 use gridweave_gpu::volume::{GpuVolume, VolumeMethod, VolumeRenderer};
@@ -68,6 +68,8 @@ fn best(repeat: usize, mut f: impl FnMut() -> Vec<f32>) -> (f64, Vec<f32>) {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
+    // `--lights`: only the soft shadows and instant radiosity
+    let lights_only = args.iter().any(|a| a == "--lights");
     let arg = |name: &str| {
         args.iter()
             .position(|a| a == name)
@@ -82,81 +84,83 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         a.name, a.backend, a.device_type, a.driver
     );
 
-    // 1. agreement: GPU layers read back and interleaved on the CPU = the GPU interleave pass
-    let size = if quick { [480, 270] } else { [1920, 1080] };
-    let sc = scene(4000);
-    let r = TriangleRenderer::new(&ctx, &sc, size)?;
-    let lay = Layout::for_method(
-        Method::Interleaved,
-        PatternKind::BlueNoise,
-        16,
-        2,
-        4.0,
-        size,
-        1,
-    )?;
-    let gpu = r.render_layout(&lay, Filter::Box)?;
-    let check: Vec<&Grid> = lay.grids().iter().collect();
-    let mut il = Interleaver::new(size, Filter::Box)?;
-    for chunk in check.chunks(32) {
-        let imgs: Vec<Vec<f32>> = chunk
-            .iter()
-            .map(|g| {
-                let mut out = vec![0.0; g.len() * 4];
-                gridweave::GridRenderer::render_grid(&r, g, &mut out).map(|_| out)
-            })
-            .collect::<Result<_, _>>()?;
-        let pairs: Vec<(&Grid, &[f32])> = chunk
-            .iter()
-            .zip(&imgs)
-            .map(|(g, i)| (*g, i.as_slice()))
-            .collect();
-        il.add_grids(&pairs)?;
-    }
-    let cpu = il.finish();
-    let same = cpu
-        .iter()
-        .zip(&gpu)
-        .all(|(a, b)| a.to_bits() == b.to_bits());
-    println!(
-        "agreement: GPU interleave pass vs CPU Interleaver on the same {} grid images: {}",
-        lay.grids().len(),
-        if same { "bit-identical" } else { "DIFFERENT" }
-    );
-    if !same {
-        return Err("the GPU interleave pass differs from the CPU interleaver".into());
-    }
-
-    // 2. triangles: 16 spp, accumulation (16 full-resolution grids) vs interleaved 4 × 4 tile
-    //    (256 grids of 1/16 the pixels: the same fill, 16 times the geometry)
-    for n in [200usize, 4000] {
-        let sc = scene(n);
+    if !lights_only {
+        // 1. agreement: GPU layers read back and interleaved on the CPU = the GPU interleave pass
+        let size = if quick { [480, 270] } else { [1920, 1080] };
+        let sc = scene(4000);
         let r = TriangleRenderer::new(&ctx, &sc, size)?;
-        println!(
-            "\ntriangles ({n} random triangles, depth test), {} × {}, 16 spp:",
-            size[0], size[1]
-        );
-        let mut times = Vec::new();
-        for (name, method, tile) in [
-            ("accumulation", Method::Accumulation, 1.0),
-            ("interleaved 4x4", Method::Interleaved, 4.0),
-        ] {
-            let lay = Layout::for_method(method, PatternKind::BlueNoise, 16, 2, tile, size, 1)?;
-            let (t, _) = best(repeat, || {
-                r.render_layout(&lay, Filter::Box).expect("render")
-            });
-            println!(
-                "  {name:16} {:4} grids  {:8.1} ms  {:7.2} fps",
-                lay.grids().len(),
-                t * 1e3,
-                1.0 / t
-            );
-            times.push(t);
+        let lay = Layout::for_method(
+            Method::Interleaved,
+            PatternKind::BlueNoise,
+            16,
+            2,
+            4.0,
+            size,
+            1,
+        )?;
+        let gpu = r.render_layout(&lay, Filter::Box)?;
+        let check: Vec<&Grid> = lay.grids().iter().collect();
+        let mut il = Interleaver::new(size, Filter::Box)?;
+        for chunk in check.chunks(32) {
+            let imgs: Vec<Vec<f32>> = chunk
+                .iter()
+                .map(|g| {
+                    let mut out = vec![0.0; g.len() * 4];
+                    gridweave::GridRenderer::render_grid(&r, g, &mut out).map(|_| out)
+                })
+                .collect::<Result<_, _>>()?;
+            let pairs: Vec<(&Grid, &[f32])> = chunk
+                .iter()
+                .zip(&imgs)
+                .map(|(g, i)| (*g, i.as_slice()))
+                .collect();
+            il.add_grids(&pairs)?;
         }
+        let cpu = il.finish();
+        let same = cpu
+            .iter()
+            .zip(&gpu)
+            .all(|(a, b)| a.to_bits() == b.to_bits());
         println!(
-            "  interleaved / accumulation time: {:.3}",
-            times[1] / times[0]
+            "agreement: GPU interleave pass vs CPU Interleaver on the same {} grid images: {}",
+            lay.grids().len(),
+            if same { "bit-identical" } else { "DIFFERENT" }
         );
+        if !same {
+            return Err("the GPU interleave pass differs from the CPU interleaver".into());
+        }
+
+        // 2. triangles: 16 spp, accumulation (16 full-resolution grids) vs interleaved 4 × 4 tile
+        //    (256 grids of 1/16 the pixels: the same fill, 16 times the geometry)
+        for n in [200usize, 4000] {
+            let sc = scene(n);
+            let r = TriangleRenderer::new(&ctx, &sc, size)?;
+            println!(
+                "\ntriangles ({n} random triangles, depth test), {} × {}, 16 spp:",
+                size[0], size[1]
+            );
+            let mut times = Vec::new();
+            for (name, method, tile) in [
+                ("accumulation", Method::Accumulation, 1.0),
+                ("interleaved 4x4", Method::Interleaved, 4.0),
+            ] {
+                let lay = Layout::for_method(method, PatternKind::BlueNoise, 16, 2, tile, size, 1)?;
+                let (t, _) = best(repeat, || {
+                    r.render_layout(&lay, Filter::Box).expect("render")
+                });
+                println!(
+                    "  {name:16} {:4} grids  {:8.1} ms  {:7.2} fps",
+                    lay.grids().len(),
+                    t * 1e3,
+                    1.0 / t
+                );
+                times.push(t);
+            }
+            println!(
+                "  interleaved / accumulation time: {:.3}",
+                times[1] / times[0]
+            );
+        }
     }
 
     // 3. soft shadows: the `soft-shadows` scene at 16 light samples per pixel, the
@@ -208,10 +212,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cornell = gridweave::lights::cornell_scene();
     let rsize = if quick { [128, 128] } else { [512, 512] };
     println!(
-        "\ninstant radiosity (cornell, 256 VPLs, tile 4, VPL maps {0} × {0}), {1} × {2}:",
-        gridweave::lights::vpl_shadow_res(rsize),
-        rsize[0],
-        rsize[1]
+        "\ninstant radiosity (cornell, 256 VPLs, tile 4), {} × {}:",
+        rsize[0], rsize[1]
     );
     let mut times = Vec::new();
     for (name, method, filter) in [
@@ -242,8 +244,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|(a, b)| (a - b).abs() as f64)
             .sum::<f64>()
             / cpu.len() as f64;
+        let res = gridweave::lights::RadiosityPlan::new(&cornell, &o)?.shadow_res;
         println!(
-            "  {name:22} GPU {:8.1} ms  CPU {:8.1} ms (one run)  mean |GPU - CPU| {mad:.1e}",
+            "  {name:22} VPL maps {res:3}²  GPU {:8.1} ms  CPU {:8.1} ms (one run)  mean |GPU - CPU| {mad:.1e}",
             t * 1e3,
             tc * 1e3
         );
@@ -254,6 +257,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         times[0] / times[1]
     );
 
+    if lights_only {
+        return Ok(());
+    }
     // 5. volumes: CThead (256 × 256 × 113, spacing 1:1:2) sliced at 512 × 512
     let Some(path) = arg("--cthead") else {
         println!("\nvolumes: skipped (no --cthead RAW file given)");
