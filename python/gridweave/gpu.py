@@ -6,6 +6,11 @@ It runs on any Vulkan (or Metal / DX12) adapter, including Mesa's lavapipe softw
 restricts the backends searched (``vulkan``, ``metal``, ``dx12``, ``gl``, ``all``, ``none``).
 Without an adapter every render raises :class:`GpuError` with one clear message.
 
+Scenes with an area light render there too: ``render(scene, backend="gpu")`` gives their soft
+shadows (one hemicube shadow map per light sample, as faces in a depth texture array) and
+``lights.radiosity(scene, backend="gpu")`` their instant radiosity (one per virtual point
+light); the ``independent`` method stays on the CPU.
+
 Examples
 --------
 >>> from gridweave import gpu
