@@ -59,7 +59,7 @@ fn interleave_params_agree() {
 fn triangle_grid_view_agrees() {
     use crate::triangles::GridView as G;
     check(
-        include_str!("shaders/triangles.wgsl"),
+        crate::triangles::TRIANGLES_WGSL,
         "GridView",
         size_of::<G>(),
         &[
@@ -104,6 +104,103 @@ fn volume_structs_agree() {
             ("da", offset_of!(R, da)),
             ("db", offset_of!(R, db)),
             ("size", offset_of!(R, size)),
+        ],
+    );
+}
+
+#[test]
+fn lit_structs_agree() {
+    use crate::lit::{LitGrid as G, LitParams as P, Tri as T};
+    use crate::shadow::ShadowFace as S;
+    use crate::triangles::GridView;
+    check(
+        include_str!("shaders/shadow.wgsl"),
+        "ShadowFace",
+        size_of::<S>(),
+        &[
+            ("origin", offset_of!(S, origin)),
+            ("r", offset_of!(S, r)),
+            ("d", offset_of!(S, d)),
+            ("f", offset_of!(S, f)),
+        ],
+    );
+    let src = crate::lit::LIT_WGSL;
+    check(
+        src,
+        "LitGrid",
+        size_of::<G>(),
+        &[
+            ("view", offset_of!(G, view)),
+            ("light", offset_of!(G, light)),
+            ("layer", offset_of!(G, layer)),
+        ],
+    );
+    assert_eq!(
+        wgsl_struct(src, "GridView").1 as usize,
+        size_of::<GridView>()
+    );
+    check(
+        src,
+        "LitParams",
+        size_of::<P>(),
+        &[
+            ("eye", offset_of!(P, eye)),
+            ("d0", offset_of!(P, d0)),
+            ("dx", offset_of!(P, dx)),
+            ("dy", offset_of!(P, dy)),
+            ("light_n", offset_of!(P, light_n)),
+            ("radiance", offset_of!(P, radiance)),
+            ("shadow", offset_of!(P, shadow)),
+            ("tiles", offset_of!(P, tiles)),
+            ("t1", offset_of!(P, t1)),
+            ("t2", offset_of!(P, t2)),
+        ],
+    );
+    check(
+        src,
+        "Tri",
+        size_of::<T>(),
+        &[
+            ("v0", offset_of!(T, v0)),
+            ("n", offset_of!(T, n)),
+            ("color", offset_of!(T, color)),
+        ],
+    );
+}
+
+#[test]
+fn radiosity_structs_agree() {
+    use crate::radiosity::{GpuVpl as V, Pixel as X, RadParams as P};
+    let src = crate::radiosity::RADIOSITY_WGSL;
+    check(
+        src,
+        "RadParams",
+        size_of::<P>(),
+        &[
+            ("width", offset_of!(P, width)),
+            ("height", offset_of!(P, height)),
+            ("subsets", offset_of!(P, subsets)),
+            ("tiles", offset_of!(P, tiles)),
+            ("shadow", offset_of!(P, shadow)),
+            ("floor2", offset_of!(P, floor2)),
+        ],
+    );
+    check(
+        src,
+        "Pixel",
+        size_of::<X>(),
+        &[("p", offset_of!(X, p)), ("n", offset_of!(X, n))],
+    );
+    check(
+        src,
+        "GpuVpl",
+        size_of::<V>(),
+        &[
+            ("pos", offset_of!(V, pos)),
+            ("n", offset_of!(V, n)),
+            ("flux", offset_of!(V, flux)),
+            ("t1", offset_of!(V, t1)),
+            ("t2", offset_of!(V, t2)),
         ],
     );
 }

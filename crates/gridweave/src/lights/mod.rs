@@ -9,6 +9,7 @@
 //! hemicube per VPL), sized by the samples they shade; single samples (the independent
 //! method, the references, the light paths) cast rays through a bounding volume hierarchy.
 mod area;
+mod backends;
 mod bvh;
 pub(crate) mod camera;
 mod direct;
@@ -21,10 +22,11 @@ pub(crate) mod shadow_map;
 mod vpl;
 
 pub use area::{polygon_irradiance, AreaLight, MAX_RADIANCE};
+pub use backends::{LitGeometry, PinholeRays, RadiosityPlan};
 pub use bvh::{Bvh, Hit};
+pub use camera::SurfacePoint;
 pub use direct::{
-    lit_reference, receivers, render_lit, shadow_texels, LitGridRaster, LitSampleRaster,
-    TEXELS_PER_SAMPLE,
+    lit_reference, render_lit, shadow_texels, LitGridRaster, LitSampleRaster, TEXELS_PER_SAMPLE,
 };
 pub use discontinuity::DiscontinuityFilter;
 pub use geometry::{world_triangles, WorldTriangle};
@@ -33,7 +35,7 @@ pub use radiosity::{
     MAX_TILE,
 };
 pub use scenes::{cornell as cornell_scene, soft_shadows as soft_shadows_scene};
-pub use shadow_map::{MapFace, ShadowMap, BIAS_TEXELS, MAX_SLOPE, MAX_TAN};
+pub use shadow_map::{tangents, MapFace, ShadowMap, BIAS_TEXELS, MAX_SLOPE, MAX_TAN};
 pub use vpl::{generate as generate_vpls, Vpl, MAX_VPLS};
 
 #[cfg(test)]

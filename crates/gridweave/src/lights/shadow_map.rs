@@ -293,7 +293,7 @@ impl ShadowMap {
         }
     }
 
-    /// The frames of the faces (a fitted map of `tris = &[]` gives the frame without
+    /// The frames of the faces (a fitted map of no triangles gives the frame without
     /// rasterizing anything).
     pub fn faces(&self) -> Vec<MapFace> {
         self.faces

@@ -510,7 +510,7 @@ fn a_fitted_map_covers_the_visible_receivers_and_exposes_its_frame() {
     let l = scene.area_light.clone().unwrap();
     let tris = world_triangles(&scene);
     let size = [64, 48];
-    let rec = receivers(&scene, size);
+    let rec = camera::Primary::new(&scene, size).receivers(&tris, size);
     assert!(!rec.is_empty());
     let y = l.point(0.7, 0.2);
     let texels = shadow_texels(size[0] * size[1]);

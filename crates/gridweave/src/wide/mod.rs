@@ -98,10 +98,13 @@ macro_rules! wide_dispatch {
     ($path:expr, ($($arg:ident : $ty:ty = $val:expr),* $(,)?) -> $ret:ty $body:block) => {{
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma,bmi1,bmi2,popcnt")]
+        #[allow(clippy::too_many_arguments)]
         unsafe fn avx512($($arg: $ty),*) -> $ret $body
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma,bmi1,bmi2,popcnt")]
+        #[allow(clippy::too_many_arguments)]
         unsafe fn avx2($($arg: $ty),*) -> $ret $body
+        #[allow(clippy::too_many_arguments)]
         fn portable($($arg: $ty),*) -> $ret $body
         match $path {
             #[cfg(target_arch = "x86_64")]
@@ -155,6 +158,26 @@ impl F64x8 {
         let mut v = self.0;
         for x in &mut v {
             *x = *x * m + c;
+        }
+        F64x8(v)
+    }
+
+    /// Lane-wise `self · m + c` with a lane vector `c`, as two IEEE operations (never fused).
+    #[inline(always)]
+    pub fn mul_add_lanes(self, m: f64, c: F64x8) -> Self {
+        let mut v = self.0;
+        for (x, &y) in v.iter_mut().zip(&c.0) {
+            *x = *x * m + y;
+        }
+        F64x8(v)
+    }
+
+    /// Lane-wise `self + c`.
+    #[inline(always)]
+    pub fn add_splat(self, c: f64) -> Self {
+        let mut v = self.0;
+        for x in &mut v {
+            *x += c;
         }
         F64x8(v)
     }
