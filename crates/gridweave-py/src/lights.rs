@@ -68,8 +68,10 @@ fn radiosity_image<'py>(
             .transpose()?,
     };
     let s = scene.inner.clone();
-    let img = watched(py, progress.as_ref(), |w| lights::radiosity_watched(&s, &o, w))?
-        .map_err(to_py)?;
+    let img = watched(py, progress.as_ref(), |w| {
+        lights::radiosity_watched(&s, &o, w)
+    })?
+    .map_err(to_py)?;
     img.into_pyarray(py).reshape([o.size[1], o.size[0], 4])
 }
 
