@@ -33,9 +33,9 @@ pub(super) struct ClassGrid<'a> {
 }
 
 /// One pass: for each column class, at most one grid.
-struct Pass {
+struct Pass<'a> {
     /// Per column class: (pixel row of the grid's first row, its rows' fixed-point y).
-    grids: Vec<Option<(usize, Vec<f64>)>>,
+    grids: Vec<Option<(usize, &'a [f64])>>,
     /// Fixed-point x of the pass's sample in each pixel column, padded to whole 8-lane
     /// chunks (a point inside the pixel where the pass has none: see `holes`).
     xs: Vec<f64>,
@@ -47,19 +47,19 @@ struct Pass {
 }
 
 /// The passes of a layout whose grids all have whole-pixel spacing (mx, my).
-pub(super) struct Passes {
+pub(super) struct Passes<'a> {
     mx: usize,
     my: usize,
     w: usize,
     /// The passes of each row class, in order.
-    by_class: Vec<Vec<Pass>>,
+    by_class: Vec<Vec<Pass<'a>>>,
 }
 
-impl Passes {
+impl<'a> Passes<'a> {
     /// Passes of `grids` (in layout order; empty grids left out) on an image `w` wide.
-    pub fn new(grids: &[ClassGrid], mx: usize, my: usize, w: usize) -> Passes {
+    pub fn new(grids: &[ClassGrid<'a>], mx: usize, my: usize, w: usize) -> Passes<'a> {
         // groups[cy][cx]: the grids of one class, in layout order
-        let mut groups: Vec<Vec<Vec<&ClassGrid>>> = vec![vec![Vec::new(); mx]; my];
+        let mut groups: Vec<Vec<Vec<&ClassGrid<'a>>>> = vec![vec![Vec::new(); mx]; my];
         for g in grids {
             groups[g.first[1] % my][g.first[0] % mx].push(g);
         }
@@ -82,7 +82,7 @@ impl Passes {
                                         xs[i] = x;
                                         have[i] = true;
                                     }
-                                    (g.first[1], g.yf.to_vec())
+                                    (g.first[1], g.yf)
                                 })
                             })
                             .collect();
@@ -184,7 +184,7 @@ impl PixelBox {
 
 /// What a band's rows read.
 pub(super) struct TileRows<'a> {
-    pub passes: &'a Passes,
+    pub passes: &'a Passes<'a>,
     pub tris: &'a [Setup],
     pub boxes: &'a [PixelBox],
     /// Colours of the triangles, then the background, then zero (for pixels a pass misses).
