@@ -6,17 +6,21 @@
 //! The keys are then chosen so that the errors of neighbouring pixels cancel under the eye's
 //! low-pass, as Heitz, Belcour, Ostromoukhov, Coeurjolly and Iehl (2019) do for their
 //! screen-space tiles: a deterministic local search (replace one pixel's key by a fresh one, or
-//! swap the keys of two pixels; keep the move when the energy drops) minimises, over a fixed
-//! set of random straight edges laid across the tile, the squared error after a σ = 1 px
-//! Gaussian at the edge's pixel plus a small weight on the squared pixel errors.
+//! swap the keys of two pixels; keep the move when the energy drops) over a fixed set of test
+//! integrands.
 //!
-//! Each edge is a half-plane seen through a 7 × 7-pixel window centred on one pixel of the
-//! tile (the window wraps around the tile, as the tiled basis does in the image); only the
-//! pixels the edge crosses have an error, so an edge is stored as its crossings (pixel class,
-//! Gaussian weight, the edge in the pixel's own coordinates and its exact covered area).
+//! The energy is the measure the images are judged by. Each integrand is a straight edge laid
+//! across the tile through a random point, followed over the (2R + 1)² pixels around it (the
+//! window wraps around the tile, as the tiled basis does in the image): the pixels it crosses
+//! have an error e_p (their sample estimate of the covered area minus the exact area), and the
+//! squared error of that error image after a σ = 1 px Gaussian G, summed over the plane, is
+//! Σ_p Σ_q e_p e_q A(p − q) with A = G ⋆ G — so a move only needs the crossings of its pixels.
+//! A small weight on Σ e_p² keeps every pixel's own error low. In more than two dimensions
+//! the edge also moves with the sample's time, lens or light coordinates (dimensions 2, 3, 4):
+//! it is shifted by Σ_j a_j (x_j − ½) pixels along its normal, a moving, defocused or
+//! penumbral edge, whose exact pixel value is its area averaged over those coordinates.
 use super::lowdisc::{directions, owen_scramble, sobol_bits, SOBOL_MAX_DIMS};
 use crate::error::{invalid, Result};
-use crate::raster::{clip_plane, polygon_area};
 use crate::rng::{hash4, Stream};
 use crate::watch::Watch;
 use std::collections::HashMap;
@@ -24,19 +28,27 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 /// Radius of the truncated Gaussian window, in pixels (3σ).
 const RADIUS: i64 = 3;
-/// Weight of the squared pixel errors beside the squared low-passed errors.
+/// Radius of the window an edge is followed in, in pixels around its centre pixel.
+const REACH: i64 = 5;
+/// Weight of the squared pixel errors beside the squared low-passed errors, relative to A(0).
 const PIXEL_WEIGHT: f64 = 0.05;
 /// Edges per pixel of the tile.
 const EDGES_PER_PIXEL: usize = 64;
 /// At least this many edges in all, so that few-pixel tiles are not fitted to a few edges,
-/// and at most this many (memory: one crossing is 32 bytes, an edge has about 9).
-const EDGES: (usize, usize) = (2048, 1 << 18);
+/// and at most this many (memory: an edge has about 15 crossings of 40 bytes).
+const EDGES: (usize, usize) = (2048, 1 << 16);
+/// Dimensions past the first two that move the edges (time, lens u and v, light).
+const MOVING_DIMS: usize = 3;
+/// Largest shift of an edge along its normal over one moving dimension, in pixels.
+const MAX_SHIFT: f64 = 2.0;
+/// Points of the quadrature of a moving edge's exact pixel value.
+const SHIFT_POINTS: u64 = 256;
 /// Moves per pixel of the tile, at most.
-const MOVES_PER_PIXEL: usize = 256;
-/// Budget of sample-against-edge tests of one search, per sample and at most (about 0.3 s
-/// on one core): it sets the number of moves. Small sets (the pool of per-pixel patterns of
+const MOVES_PER_PIXEL: usize = 2048;
+/// Budget of sample-against-edge tests of one search, per sample and at most (about 1 s on
+/// one core): it sets the number of moves. Small sets (the pool of per-pixel patterns of
 /// independent sampling, accumulation) get a short search.
-const WORK_BUDGET: (f64, f64) = (1e6, 4e7);
+const WORK_BUDGET: (f64, f64) = (4e6, 2.4e8);
 /// Moves between two checks of the watch.
 const MOVES_PER_CHECK: usize = 1024;
 /// Patterns kept in the process-wide cache.
@@ -45,18 +57,21 @@ const CACHE_SIZE: usize = 32;
 /// One pixel an edge crosses.
 #[derive(Clone, Copy)]
 struct Crossing {
-    edge: u32,
     class: u32,
-    /// Gaussian weight of the pixel seen from the edge's centre pixel.
-    weight: f32,
-    /// The edge in pixel coordinates: a sample u is covered when n·u < c.
+    /// The pixel in the edge's window, relative to its centre pixel.
+    at: [i8; 2],
+    /// The edge in pixel coordinates: a sample (u, x) is covered when
+    /// n·u − Σ_j shift_j (x_j − ½) < c.
     n: [f32; 2],
     c: f32,
-    /// Exact covered area of the pixel.
+    shift: [f32; MOVING_DIMS],
+    /// Exact covered area of the pixel (averaged over the moving dimensions).
     area: f32,
-    /// True for the edge's centre pixel (its squared error enters the energy).
-    centre: bool,
 }
+
+/// The coordinates of one sample the search tests: position in the pixel, then dimensions
+/// 2.. (½ where the pattern has fewer).
+type Sample = [f32; 2 + MOVING_DIMS];
 
 /// The (seed, stream) of the key search.
 const KEY_STREAM: u64 = 0x1b7e;
@@ -104,25 +119,62 @@ pub(super) fn interleaved_bn(
 
 /// The Gaussian weights of the window, normalised to sum 1 (σ = 1 px).
 fn window_weights() -> Vec<f64> {
+    let g = gaussian();
+    let side = g.len();
+    (0..side * side)
+        .map(|k| g[k / side] * g[k % side])
+        .collect()
+}
+
+/// The 1-D Gaussian of the visible error (σ = 1 px, truncated at 3σ), normalised to sum 1.
+fn gaussian() -> Vec<f64> {
     let g: Vec<f64> = (-RADIUS..=RADIUS)
         .map(|t| (-0.5 * (t * t) as f64).exp())
         .collect();
     let s: f64 = g.iter().sum();
-    let side = g.len();
-    (0..side * side)
-        .map(|k| g[k / side] * g[k % side] / (s * s))
+    g.iter().map(|v| v / s).collect()
+}
+
+/// The autocorrelation a(d) = Σ_t g(t) g(t + d) of the 1-D Gaussian, d = −2R..=2R: the
+/// low-passed squared error of an error image e is Σ_p Σ_q e_p e_q a(Δx) a(Δy).
+fn autocorrelation() -> Vec<f64> {
+    let g = gaussian();
+    let r = RADIUS as usize;
+    (0..=4 * r)
+        .map(|k| {
+            let d = k as i64 - 2 * RADIUS;
+            (0..g.len() as i64)
+                .filter(|&t| (0..g.len() as i64).contains(&(t + d)))
+                .map(|t| g[t as usize] * g[(t + d) as usize])
+                .sum()
+        })
         .collect()
 }
 
-/// Covered area of the unit pixel {u ∈ [0, 1]²: n·u < c}.
+/// Covered area of the unit pixel {u ∈ [0, 1]²: n·u < c}, in closed form: after reflecting
+/// the pixel so that n ≥ 0, the area is a difference of the four corners' quadratic ramps.
 pub(super) fn covered_area(n: [f64; 2], c: f64) -> f64 {
-    let square = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [0.0, 1.0, 0.0],
-    ];
-    polygon_area(&clip_plane(&square, |v| c - n[0] * v[0] - n[1] * v[1])).abs()
+    let (mut a, mut b, mut c) = (n[0], n[1], c);
+    if a < 0.0 {
+        c -= a;
+        a = -a;
+    }
+    if b < 0.0 {
+        c -= b;
+        b = -b;
+    }
+    if a < b {
+        std::mem::swap(&mut a, &mut b);
+    }
+    if a <= 0.0 {
+        return f64::from(u8::from(c > 0.0));
+    }
+    if b < 1e-7 * a {
+        return (c / a).clamp(0.0, 1.0); // parallel to a side
+    }
+    let ramp = |x: f64| if x > 0.0 { x * x } else { 0.0 };
+    let s = (ramp(c) - ramp(c - a) - ramp(c - b) + ramp(c - a - b)) / (2.0 * a * b);
+    s.clamp(0.0, 1.0)
 }
 
 struct Search {
@@ -132,11 +184,16 @@ struct Search {
     seed: u64,
     moves: usize,
     dirs: Vec<[u32; 32]>,
+    /// The crossings, edge by edge: edge e's are `crossings[by_edge[e]..by_edge[e + 1]]`.
     crossings: Vec<Crossing>,
-    /// The crossings of pixel class c: `crossings[by_class[c]..by_class[c + 1]]` (sorted by
-    /// class so a move reads memory in order).
+    by_edge: Vec<usize>,
+    /// The edge of every crossing.
+    edge_of: Vec<u32>,
+    /// The crossings of pixel class c: `of_class[by_class[c]..by_class[c + 1]]`.
+    of_class: Vec<u32>,
     by_class: Vec<usize>,
-    edges: usize,
+    /// The autocorrelation of the Gaussian, indexed by Δ + 2R.
+    acf: Vec<f64>,
 }
 
 impl Search {
@@ -144,38 +201,54 @@ impl Search {
         let classes = cells[0] * cells[1];
         let spp = n / classes;
         let edges = (EDGES_PER_PIXEL * classes).clamp(EDGES.0, EDGES.1);
-        // about 9 crossings per edge, spp tests per crossing, 1.5 classes visited per move
-        let tests_per_move = 9.0 * edges as f64 / classes as f64 * spp as f64 * 1.5;
-        let budget = (WORK_BUDGET.0 * n as f64).min(WORK_BUDGET.1);
-        let moves = ((budget / tests_per_move) as usize).clamp(1, MOVES_PER_PIXEL * classes);
         let mut s = Search {
             spp,
             dims,
             cells,
             seed,
-            moves,
-            dirs: (0..2).map(directions).collect(),
+            moves: 0,
+            dirs: (0..dims.min(2 + MOVING_DIMS)).map(directions).collect(),
             crossings: Vec::new(),
+            by_edge: vec![0],
+            edge_of: Vec::new(),
+            of_class: Vec::new(),
             by_class: Vec::new(),
-            edges,
+            acf: autocorrelation(),
         };
-        s.lay_edges();
-        s.crossings.sort_by_key(|x| (x.class, x.edge));
+        s.lay_edges(edges, Stream::new(seed, 0xed6e));
+        let mut idx: Vec<u32> = (0..s.crossings.len() as u32).collect();
+        idx.sort_by_key(|&i| s.crossings[i as usize].class);
         s.by_class = (0..=classes)
-            .map(|c| s.crossings.partition_point(|x| (x.class as usize) < c))
+            .map(|c| idx.partition_point(|&i| (s.crossings[i as usize].class as usize) < c))
             .collect();
+        s.of_class = idx;
+        // a move tests spp samples and sums over the edge's crossings, for every crossing
+        // of one or two classes (1.5 on average)
+        let per_class = s.crossings.len() as f64 / classes as f64;
+        let tests_per_move = per_class * (spp as f64 + 16.0) * 1.5;
+        let budget = (WORK_BUDGET.0 * n as f64).min(WORK_BUDGET.1);
+        s.moves = ((budget / tests_per_move) as usize).clamp(1, MOVES_PER_PIXEL * classes);
         s
     }
 
-    /// Random straight edges, each centred on one pixel class in turn (so every class is the
-    /// centre of as many edges), at a random angle and a distance of up to 2.5 px from the
-    /// centre pixel's centre.
-    fn lay_edges(&mut self) {
-        let w = window_weights();
-        let side = (2 * RADIUS + 1) as usize;
+    /// Random straight edges, each through a random point of one pixel class in turn (so every
+    /// class is the centre of as many edges), at a random angle; in more than two dimensions
+    /// each moving dimension shifts the edge with probability ½.
+    fn lay_edges(&mut self, edges: usize, mut rng: Stream) {
         let [cx, cy] = self.cells;
-        let mut rng = Stream::new(self.seed, 0xed6e);
-        for e in 0..self.edges {
+        let moving = self.dims.saturating_sub(2).min(MOVING_DIMS);
+        // quadrature points of the moving dimensions: the first Sobol' points, centred
+        let quad: Vec<[f64; MOVING_DIMS]> = (0..SHIFT_POINTS)
+            .map(|k| {
+                let mut q = [0.5; MOVING_DIMS];
+                for (j, v) in q.iter_mut().enumerate() {
+                    let bits = sobol_bits(&directions(j), k);
+                    *v = bits as f64 / 4_294_967_296.0 + 0.5 / SHIFT_POINTS as f64;
+                }
+                q
+            })
+            .collect();
+        for e in 0..edges {
             let class = e % (cx * cy);
             let (ci, cj) = ((class % cx) as i64, (class / cx) as i64);
             // a third of the edges axis-aligned: drawings and meshes are full of them
@@ -186,51 +259,91 @@ impl Search {
             };
             let theta = std::f64::consts::TAU * turn;
             let n = [theta.cos(), theta.sin()];
-            let r = 2.5 * (2.0 * rng.next_f64() - 1.0);
-            for dy in -RADIUS..=RADIUS {
-                for dx in -RADIUS..=RADIUS {
-                    // the edge is n·(x − centre) < r, x in window pixel (dx, dy) at u + (dx, dy) − ½
-                    let c = r - n[0] * (dx as f64 - 0.5) - n[1] * (dy as f64 - 0.5);
+            let centre = [rng.next_f64(), rng.next_f64()];
+            let mut shift = [0.0f64; MOVING_DIMS];
+            for a in shift.iter_mut().take(moving) {
+                if rng.next_f64() < 0.5 {
+                    *a = MAX_SHIFT * (2.0 * rng.next_f64() - 1.0);
+                }
+            }
+            let sweep: f64 = shift.iter().map(|a| a.abs()).sum::<f64>() * 0.5;
+            let still = sweep == 0.0;
+            for dy in -REACH..=REACH {
+                for dx in -REACH..=REACH {
+                    // the edge n·(x − centre) < 0, x in window pixel (dx, dy) at u + (dx, dy)
+                    let c = n[0] * (centre[0] - dx as f64) + n[1] * (centre[1] - dy as f64);
                     let mid = n[0] * 0.5 + n[1] * 0.5;
-                    if (c - mid).abs() >= std::f64::consts::FRAC_1_SQRT_2 {
+                    if (c - mid).abs() >= std::f64::consts::FRAC_1_SQRT_2 + sweep {
                         continue; // the pixel lies on one side: no error whatever its samples
+                    }
+                    let area = if still {
+                        covered_area(n, c)
+                    } else {
+                        quad.iter()
+                            .map(|q| {
+                                let g: f64 =
+                                    (0..MOVING_DIMS).map(|j| shift[j] * (q[j] - 0.5)).sum();
+                                covered_area(n, c + g)
+                            })
+                            .sum::<f64>()
+                            / quad.len() as f64
+                    };
+                    if still && (area == 0.0 || area == 1.0) {
+                        continue;
                     }
                     let qx = (ci + dx).rem_euclid(cx as i64) as usize;
                     let qy = (cj + dy).rem_euclid(cy as i64) as usize;
-                    let q = qy * cx + qx;
-                    let k = ((dy + RADIUS) as usize) * side + (dx + RADIUS) as usize;
                     self.crossings.push(Crossing {
-                        edge: e as u32,
-                        class: q as u32,
-                        weight: w[k] as f32,
+                        class: (qy * cx + qx) as u32,
+                        at: [dx as i8, dy as i8],
                         n: [n[0] as f32, n[1] as f32],
                         c: c as f32,
-                        area: covered_area(n, c) as f32,
-                        centre: dx == 0 && dy == 0,
+                        shift: shift.map(|a| a as f32),
+                        area: area as f32,
                     });
+                    self.edge_of.push(e as u32);
                 }
             }
+            self.by_edge.push(self.crossings.len());
         }
     }
 
-    /// The first two coordinates of the spp samples of scrambling `key`, in pixel units.
-    fn positions(&self, key: u64, out: &mut Vec<[f32; 2]>) {
+    /// The coordinates the search tests of the spp samples of scrambling `key`.
+    fn positions(&self, key: u64, out: &mut Vec<Sample>) {
         out.clear();
         for k in 0..self.spp as u64 {
-            let u = owen_scramble(sobol_bits(&self.dirs[0], k), key, 0);
-            let v = owen_scramble(sobol_bits(&self.dirs[1], k), key, 1);
-            out.push([u as f32, v as f32]);
+            let mut p = [0.5f32; 2 + MOVING_DIMS];
+            for (j, v) in self.dirs.iter().enumerate() {
+                p[j] = owen_scramble(sobol_bits(v, k), key, j as u64) as f32;
+            }
+            out.push(p);
         }
     }
 
     /// Error of the samples `pts` on crossing `x`.
     #[inline]
-    fn error(x: &Crossing, pts: &[[f32; 2]]) -> f32 {
+    fn error(x: &Crossing, pts: &[Sample]) -> f32 {
         let hits = pts
             .iter()
-            .filter(|p| x.n[0] * p[0] + x.n[1] * p[1] < x.c)
+            .filter(|p| {
+                let g = x.shift[0] * (p[2] - 0.5)
+                    + x.shift[1] * (p[3] - 0.5)
+                    + x.shift[2] * (p[4] - 0.5);
+                x.n[0] * p[0] + x.n[1] * p[1] - g < x.c
+            })
             .count();
         hits as f32 / pts.len() as f32 - x.area
+    }
+
+    /// A(p − q) of two crossings of one edge.
+    #[inline]
+    fn weight(&self, a: &Crossing, b: &Crossing) -> f64 {
+        let r = 2 * RADIUS;
+        let (dx, dy) = ((a.at[0] - b.at[0]) as i64, (a.at[1] - b.at[1]) as i64);
+        if dx.abs() > r || dy.abs() > r {
+            return 0.0;
+        }
+        self.acf[(dx + r) as usize] * self.acf[(dy + r) as usize]
     }
 
     /// The key of draw `t` for pixel class `c`.
@@ -248,44 +361,75 @@ impl Search {
         (e0, e1)
     }
 
+    /// The energy of a tile's pattern (row-major, `self.dims` wide) on these edges: its
+    /// points binned into the pixels of the tile.
+    #[cfg(test)]
+    fn energy_of_pattern(&self, p: &[f64]) -> f64 {
+        let [cx, cy] = self.cells;
+        let mut pts: Vec<Vec<Sample>> = vec![Vec::new(); cx * cy];
+        for q in p.chunks(self.dims) {
+            let (x, y) = (q[0] * cx as f64, q[1] * cy as f64);
+            let mut s = [0.5f32; 2 + MOVING_DIMS];
+            s[0] = x.fract() as f32;
+            s[1] = y.fract() as f32;
+            for j in 2..self.dims.min(2 + MOVING_DIMS) {
+                s[j] = q[j] as f32;
+            }
+            pts[y as usize * cx + x as usize].push(s);
+        }
+        self.energy(&pts)
+    }
+
+    /// The energy of per-class sample sets `pts` on these edges.
+    #[cfg(test)]
+    fn energy(&self, pts: &[Vec<Sample>]) -> f64 {
+        let err: Vec<f32> = self
+            .crossings
+            .iter()
+            .map(|x| Self::error(x, &pts[x.class as usize]))
+            .collect();
+        self.energy_of(&err)
+    }
+
+    fn energy_of(&self, err: &[f32]) -> f64 {
+        let lambda = PIXEL_WEIGHT * self.acf[2 * RADIUS as usize].powi(2);
+        let mut sum = 0.0;
+        for e in 0..self.by_edge.len() - 1 {
+            let r = self.by_edge[e]..self.by_edge[e + 1];
+            for i in r.clone() {
+                let ei = err[i] as f64;
+                sum += lambda * ei * ei;
+                for j in r.clone() {
+                    sum += ei * err[j] as f64 * self.weight(&self.crossings[i], &self.crossings[j]);
+                }
+            }
+        }
+        sum
+    }
+
     /// The points, and the energy before and after the search.
     fn search(&self, watch: &Watch) -> Result<(Vec<f64>, f64, f64)> {
         let classes = self.by_class.len() - 1;
-        let mut keys: Vec<u64> = (0..classes).map(|c| self.key(c, 0)).collect();
-        let mut pts: Vec<Vec<[f32; 2]>> = keys
-            .iter()
-            .map(|&k| {
-                let mut v = Vec::new();
-                self.positions(k, &mut v);
-                v
-            })
-            .collect();
+        let lambda = PIXEL_WEIGHT * self.acf[2 * RADIUS as usize].powi(2);
+        let mut full: Vec<Vec<f64>> = match self.net_start() {
+            Some(f) => f,
+            None => (0..classes)
+                .map(|c| self.local_points(self.key(c, 0)))
+                .collect(),
+        };
+        let mut pts: Vec<Vec<Sample>> = full.iter().map(|f| self.samples_of(f)).collect();
         let mut err: Vec<f32> = self
             .crossings
             .iter()
             .map(|x| Self::error(x, &pts[x.class as usize]))
             .collect();
-        let mut low = vec![0f64; self.edges];
-        for (x, e) in self.crossings.iter().zip(&err) {
-            low[x.edge as usize] += (x.weight * e) as f64;
-        }
-        let energy = |low: &[f64], err: &[f32]| {
-            let pix: f64 = self
-                .crossings
-                .iter()
-                .zip(err)
-                .filter(|(x, _)| x.centre)
-                .map(|(_, &e)| (e * e) as f64)
-                .sum();
-            low.iter().map(|l| l * l).sum::<f64>() + PIXEL_WEIGHT * pix
-        };
-        let e0 = energy(&low, &err);
+        let e0 = self.energy_of(&err);
         let mut rng = Stream::new(self.seed, KEY_STREAM);
-        let mut delta = vec![0f64; self.edges];
-        let mut marked = vec![false; self.edges];
+        let mut delta = vec![0f32; self.crossings.len()];
+        let mut changed: Vec<u32> = Vec::new();
         let mut touched: Vec<u32> = Vec::new();
-        let mut changed: Vec<(u32, f32)> = Vec::new();
-        let mut cand_a: Vec<[f32; 2]> = Vec::new();
+        let mut marked = vec![false; self.by_edge.len()];
+        let mut cand_a: Vec<Sample> = Vec::new();
         let mut draws = vec![1u64; classes];
         watch.add_work(self.moves.div_ceil(MOVES_PER_CHECK) as u64);
         for step in 0..self.moves {
@@ -298,9 +442,8 @@ impl Search {
             if swap && a == b {
                 continue;
             }
-            // the candidate samples of a (and of b when swapping)
             let new_key_a = if swap {
-                keys[b]
+                0
             } else {
                 let k = self.key(a, draws[a]);
                 draws[a] += 1;
@@ -311,75 +454,136 @@ impl Search {
             } else {
                 self.positions(new_key_a, &mut cand_a);
             }
-            changed.clear();
-            let mut d_pixel = 0f64;
-            let mut visit = |class: usize, cand: &[[f32; 2]]| {
-                for i in self.by_class[class]..self.by_class[class + 1] {
-                    let x = &self.crossings[i];
-                    let e = Self::error(x, cand);
-                    let old = err[i];
-                    if e != old {
-                        let f = x.edge as usize;
-                        if !marked[f] {
-                            marked[f] = true;
-                            touched.push(x.edge);
+            let mut visit = |class: usize, cand: &[Sample]| {
+                for &i in &self.of_class[self.by_class[class]..self.by_class[class + 1]] {
+                    let x = &self.crossings[i as usize];
+                    let d = Self::error(x, cand) - err[i as usize];
+                    if d != 0.0 {
+                        delta[i as usize] = d;
+                        changed.push(i);
+                        let f = self.edge_of[i as usize];
+                        if !marked[f as usize] {
+                            marked[f as usize] = true;
+                            touched.push(f);
                         }
-                        delta[f] += ((e - old) * x.weight) as f64;
-                        if x.centre {
-                            d_pixel += (e * e - old * old) as f64;
-                        }
-                        changed.push((i as u32, e));
                     }
                 }
             };
             visit(a, &cand_a);
             if swap {
-                let pb = pts[a].clone();
-                visit(b, &pb);
+                visit(b, &pts[a]);
             }
-            let mut d_energy = PIXEL_WEIGHT * d_pixel;
-            for &f in &touched {
-                let (l, dl) = (low[f as usize], delta[f as usize]);
-                d_energy += (l + dl) * (l + dl) - l * l;
+            // Σ_i d_i Σ_j (2 e_j + d_j) A_ij over the changed crossings i of each edge
+            let mut d_energy = 0f64;
+            for &i in &changed {
+                let (xi, di) = (&self.crossings[i as usize], delta[i as usize] as f64);
+                let ei = err[i as usize] as f64;
+                d_energy += lambda * di * (2.0 * ei + di);
+                let f = self.edge_of[i as usize] as usize;
+                for j in self.by_edge[f]..self.by_edge[f + 1] {
+                    let w = self.weight(xi, &self.crossings[j]);
+                    if w != 0.0 {
+                        d_energy += di * (2.0 * err[j] as f64 + delta[j] as f64) * w;
+                    }
+                }
             }
             let accept = d_energy < 0.0;
-            for &f in &touched {
+            for &i in &changed {
                 if accept {
-                    low[f as usize] += delta[f as usize];
+                    err[i as usize] += delta[i as usize];
                 }
-                delta[f as usize] = 0.0;
+                delta[i as usize] = 0.0;
+            }
+            for &f in &touched {
                 marked[f as usize] = false;
             }
+            changed.clear();
             touched.clear();
             if accept {
-                for &(i, e) in &changed {
-                    err[i as usize] = e;
-                }
                 if swap {
-                    keys.swap(a, b);
+                    full.swap(a, b);
                     pts.swap(a, b);
                 } else {
-                    keys[a] = new_key_a;
+                    full[a] = self.local_points(new_key_a);
                     std::mem::swap(&mut pts[a], &mut cand_a);
                 }
             }
         }
-        let e1 = energy(&low, &err);
-        Ok((self.points(&keys), e0, e1))
+        let e1 = self.energy_of(&err);
+        Ok((self.points(&full), e0, e1))
+    }
+
+    /// The spp points of scrambling `key` in every dimension, in the pixel's own coordinates.
+    fn local_points(&self, key: u64) -> Vec<f64> {
+        let dirs: Vec<[u32; 32]> = (0..self.dims).map(directions).collect();
+        let mut out = Vec::with_capacity(self.spp * self.dims);
+        for k in 0..self.spp as u64 {
+            for (j, v) in dirs.iter().enumerate() {
+                out.push(owen_scramble(sobol_bits(v, k), key, j as u64));
+            }
+        }
+        out
+    }
+
+    /// The coordinates the search tests of local points.
+    fn samples_of(&self, local: &[f64]) -> Vec<Sample> {
+        local
+            .chunks(self.dims)
+            .map(|q| {
+                let mut s = [0.5f32; 2 + MOVING_DIMS];
+                for (j, v) in s.iter_mut().enumerate().take(self.dims) {
+                    *v = q[j] as f32;
+                }
+                s
+            })
+            .collect()
+    }
+
+    /// The start of the search in more than two dimensions where spp and the tile's sides are
+    /// powers of two: the first n
+    /// points of one Owen-scrambled Sobol' sequence over the whole tile, pixel by pixel. The
+    /// first two dimensions form a (0, 2)-net, so every pixel holds spp points that are a
+    /// (0, 2)-net of their own, and the points of neighbouring pixels are stratified together.
+    fn net_start(&self) -> Option<Vec<Vec<f64>>> {
+        let [cx, cy] = self.cells;
+        // In the plane, fresh keys are the better start (lower energy on unseen edges and on
+        // the test scenes); with moving dimensions the net's joint stratification of position
+        // and time or lens over neighbouring pixels is (see docs/BENCHMARKS.md).
+        let pow2 = self.spp.is_power_of_two() && cx.is_power_of_two() && cy.is_power_of_two();
+        if self.dims == 2 || !pow2 {
+            return None;
+        }
+        let dirs: Vec<[u32; 32]> = (0..self.dims).map(directions).collect();
+        let key = hash4(self.seed, KEY_STREAM, u64::MAX, 0);
+        let mut full = vec![Vec::with_capacity(self.spp * self.dims); cx * cy];
+        for k in 0..(self.spp * cx * cy) as u64 {
+            let q: Vec<f64> = dirs
+                .iter()
+                .enumerate()
+                .map(|(j, v)| owen_scramble(sobol_bits(v, k), key, j as u64))
+                .collect();
+            let (x, y) = (q[0] * cx as f64, q[1] * cy as f64);
+            let (i, j) = ((x as usize).min(cx - 1), (y as usize).min(cy - 1));
+            let f = &mut full[j * cx + i];
+            f.push(super::unit(x - i as f64));
+            f.push(super::unit(y - j as f64));
+            f.extend_from_slice(&q[2..]);
+        }
+        full.iter()
+            .all(|f| f.len() == self.spp * self.dims)
+            .then_some(full)
     }
 
     /// The pattern: pixel class by class, its spp Owen-scrambled Sobol' points in every
     /// dimension, positions mapped into the class's pixel of the tile.
-    fn points(&self, keys: &[u64]) -> Vec<f64> {
+    fn points(&self, full: &[Vec<f64>]) -> Vec<f64> {
         let d = self.dims;
         let [cx, cy] = self.cells;
-        let dirs: Vec<[u32; 32]> = (0..d).map(directions).collect();
-        let mut out = Vec::with_capacity(keys.len() * self.spp * d);
-        for (c, &key) in keys.iter().enumerate() {
+        let mut out = Vec::with_capacity(full.len() * self.spp * d);
+        for (c, local) in full.iter().enumerate() {
             let (ci, cj) = ((c % cx) as f64, (c / cx) as f64);
-            for k in 0..self.spp as u64 {
-                for (j, v) in dirs.iter().enumerate() {
-                    let u = owen_scramble(sobol_bits(v, k), key, j as u64);
+            for q in local.chunks(d) {
+                for (j, &u) in q.iter().enumerate() {
                     out.push(match j {
                         0 => super::unit((ci + u) / cx as f64),
                         1 => super::unit((cj + u) / cy as f64),
@@ -570,12 +774,60 @@ mod tests {
     }
 
     #[test]
-    fn covered_area_is_exact() {
-        assert!((covered_area([1.0, 0.0], 0.25) - 0.25).abs() < 1e-12);
+    fn covered_area_matches_clipping_the_pixel() {
+        use crate::raster::{clip_plane, polygon_area};
+        let square = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
+        let mut rng = Stream::new(1, 2);
+        for k in 0..2000 {
+            // every 4th an axis-aligned normal, the closed form's special case
+            let t = if k % 4 == 0 {
+                0.25 * rng.below(4) as f64
+            } else {
+                rng.next_f64()
+            } * std::f64::consts::TAU;
+            let n = [t.cos(), t.sin()];
+            let c = 3.0 * rng.next_f64() - 1.5;
+            let clipped =
+                polygon_area(&clip_plane(&square, |v| c - n[0] * v[0] - n[1] * v[1])).abs();
+            let a = covered_area(n, c);
+            assert!(
+                (a - clipped).abs() < 1e-9,
+                "n {n:?} c {c}: {a} vs {clipped}"
+            );
+        }
         let r = std::f64::consts::FRAC_1_SQRT_2;
-        // the diagonal x + y < 1 halves the pixel
         assert!((covered_area([r, r], r) - 0.5).abs() < 1e-12);
-        assert_eq!(covered_area([0.0, 1.0], -0.5), 0.0);
-        assert!((covered_area([0.0, -1.0], 0.5) - 1.0).abs() < 1e-12);
+    }
+
+    /// The energy of per-pixel random keys (no search) on the edges of `held`.
+    fn random_keys_energy(held: &Search, n: usize, d: usize, m: usize, seed: u64) -> f64 {
+        let s = Search::new(n, d, seed, [m, m]);
+        let start: Vec<Vec<f64>> = (0..m * m).map(|c| s.local_points(s.key(c, 0))).collect();
+        held.energy_of_pattern(&s.points(&start))
+    }
+
+    #[test]
+    fn the_search_lowers_the_low_passed_error_of_unseen_edges() {
+        // edges of other seeds than the searches' own; 4 searches each, against fresh keys
+        for (spp, m, d) in [(4usize, 4usize, 2usize), (16, 2, 3)] {
+            let n = spp * m * m;
+            let (mut searched, mut random) = (0.0, 0.0);
+            for seed in 0..4 {
+                let held = Search::new(n, d, 1000 + seed, [m, m]);
+                let p = Search::new(n, d, seed, [m, m]).run(Watch::none()).unwrap();
+                searched += held.energy_of_pattern(&p);
+                random += random_keys_energy(&held, n, d, m, seed);
+            }
+            // measured: 0.70 (spp 4, tile 4) and 0.88 (spp 16, tile 2, moving edges)
+            assert!(
+                searched < 0.92 * random,
+                "spp {spp} tile {m} dims {d}: {searched} against {random}"
+            );
+        }
     }
 }
