@@ -15,7 +15,7 @@
 //! have an error e_p (their sample estimate of the covered area minus the exact area), and the
 //! squared error of that error image after a σ = 1 px Gaussian G, summed over the plane, is
 //! Σ_p Σ_q e_p e_q A(p − q) with A = G ⋆ G — so a move only needs the crossings of its pixels.
-//! A small weight on Σ e_p² keeps every pixel's own error low. In more than two dimensions
+//! A weight on Σ e_p² keeps every pixel's own error low. In more than two dimensions
 //! the edge also moves with the sample's time, lens or light coordinates (dimensions 2, 3, 4):
 //! it is shifted by Σ_j a_j (x_j − ½) pixels along its normal, a moving, defocused or
 //! penumbral edge, whose exact pixel value is its area averaged over those coordinates.
@@ -30,8 +30,10 @@ use std::sync::{Arc, Mutex, OnceLock};
 const RADIUS: i64 = 3;
 /// Radius of the window an edge is followed in, in pixels around its centre pixel.
 const REACH: i64 = 5;
-/// Weight of the squared pixel errors beside the squared low-passed errors, relative to A(0).
-const PIXEL_WEIGHT: f64 = 0.05;
+/// Weight of the squared pixel errors beside the squared low-passed errors, relative to
+/// A(0): as much again lowers both the pixel and the visible error of the test scenes at
+/// 4 spp (against 0.05 or 0.5; 2 favours the star and costs the checkerboard).
+const PIXEL_WEIGHT: f64 = 1.0;
 /// Edges per pixel of the tile.
 const EDGES_PER_PIXEL: usize = 64;
 /// At least this many edges in all, so that few-pixel tiles are not fitted to a few edges,
