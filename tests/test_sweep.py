@@ -1,7 +1,14 @@
 """``gridweave sweep``: a grid run on a Dask LocalCluster of 2 workers gives the same table as a
-serial run, and a second run resumes (finished cells are not rendered again)."""
+serial run, a second run resumes (finished cells are not rendered again), and Ctrl-C stops a
+running sweep promptly, keeping what finished."""
 
 from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
 
 import pandas as pd
 import pytest
@@ -111,3 +118,49 @@ def test_bad_configurations_are_usage_errors(tmp_path, capsys):
     assert main(["sweep", str(tmp_path / "missing.toml")]) == 2
     assert "not found" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+#: Closing a LocalCluster of 2 worker processes: 1.2-2.3 s measured on the shared 2-core
+#: machine at load 10; the bound leaves room for a busier one.
+CLOSE_SECONDS = 10.0
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals and process groups")
+def test_ctrl_c_stops_a_dask_sweep_promptly_and_keeps_the_finished_cells(tmp_path):
+    cfg = tmp_path / "long.toml"
+    # far more cells than run before the signal
+    cfg.write_text('[[grid]]\nscenes = ["siemens-star"]\nmethods = ["interleaved"]\nspp = [16]\n'
+                   'tiles = [4]\nseeds = "0-999"\nsize = "128x128"\n')
+    out = tmp_path / "out"
+    # a session of its own: the signal goes to the whole process group, as a terminal's Ctrl-C does
+    p = subprocess.Popen([sys.executable, "-m", "gridweave", "sweep", str(cfg), "--out", str(out), "--workers",
+                          "2", "--no-plots"], start_new_session=True, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not (out / sweep.RESULTS).exists() and p.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert (out / sweep.RESULTS).exists(), "no cell finished in two minutes"
+        sent = time.monotonic()
+        os.killpg(p.pid, signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        took = time.monotonic() - sent
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    assert p.returncode == 130
+    assert err.strip().splitlines()[-1] == "gridweave: error: interrupted"
+    assert "Traceback" not in err  # the workers ignore the signal; only the command reports it
+    # the cluster's worker processes (and multiprocessing's resource tracker) end with it
+    while time.monotonic() - sent < CLOSE_SECONDS:
+        try:
+            os.killpg(p.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.05)
+    took_all = time.monotonic() - sent
+    assert took < CLOSE_SECONDS and took_all < CLOSE_SECONDS, (took, took_all)
+    done = pd.read_parquet(out / sweep.RESULTS)
+    assert 0 < len(done) < 1000
+    assert done["visible_rmse"].notna().all()
+    assert not list(out.glob("*.tmp*"))

@@ -33,10 +33,14 @@ accumulation buffer and independent sampling no tile, so those cells are made on
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import json
+import logging
 import os
+import signal
+import threading
 import time
 import tomllib
 from collections.abc import Callable, Iterable, Iterator
@@ -252,6 +256,29 @@ def _serial(cells: list[Cell]) -> Iterator[dict[str, Any]]:
         yield run_cell(c)
 
 
+@contextlib.contextmanager
+def _silenced(name: str) -> Iterator[None]:
+    """Mute the logger ``name`` (and its children) for the duration of the block."""
+    log = logging.getLogger(name)
+    level = log.level
+    log.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        log.setLevel(level)
+
+
+def dask_setup(worker: Any) -> None:
+    """Dask's hook in every worker process of the sweep's ``LocalCluster`` (its ``preload``):
+    ignore SIGINT there. A Ctrl-C on the terminal reaches the whole process group; the command
+    alone handles it (keeps the finished cells, closes the cluster, exits 130), instead of every
+    worker printing its own traceback. Dask's warnings in the workers (the tasks a closing
+    cluster cancels) are muted too: a failed cell comes back to the command as its exception."""
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _dask(cells: list[Cell], scheduler: str | None, workers: int) -> Iterator[dict[str, Any]]:
     from dask.distributed import Client, LocalCluster, as_completed
 
@@ -260,18 +287,26 @@ def _dask(cells: list[Cell], scheduler: str | None, workers: int) -> Iterator[di
         client = Client(scheduler)
     else:
         # one thread a worker: the renders are multithreaded in Rust already
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                               preload=["gridweave.sweep"])
         client = Client(cluster)
+    quiet = contextlib.nullcontext()
     try:
         futures = [client.submit(run_cell, c, key="cell-" + hashlib.sha1(c.key.encode()).hexdigest(), pure=False)
                    for c in cells]
         for fut in as_completed(futures):
             yield fut.result()
             fut.release()
+    except BaseException:
+        # stopped early (Ctrl-C, a failed cell): the scheduler's and workers' reports of the
+        # tasks that the closing cluster drops are expected, not news
+        quiet = _silenced("distributed")
+        raise
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        with quiet:
+            client.close()
+            if cluster is not None:
+                cluster.close()
 
 
 def run(config: dict[str, Any], out: str | os.PathLike[str], *, scheduler: str | None = None, workers: int = 2,
