@@ -52,7 +52,7 @@ def serial(config, tmp_path_factory):
 
 
 def _numbers(df: pd.DataFrame) -> pd.DataFrame:
-    return df.drop(columns=["seconds"]).reset_index(drop=True)
+    return df.drop(columns=["seconds", "basis_seconds"]).reset_index(drop=True)
 
 
 def test_local_cluster_equals_serial_run(config, serial, tmp_path):
