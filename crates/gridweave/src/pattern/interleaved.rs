@@ -825,7 +825,7 @@ mod tests {
                 searched += held.energy_of_pattern(&p);
                 random += random_keys_energy(&held, n, d, m, seed);
             }
-            // measured: 0.70 (spp 4, tile 4) and 0.88 (spp 16, tile 2, moving edges)
+            // measured: 0.77 (spp 4, tile 4) and 0.88 (spp 16, tile 2, moving edges)
             assert!(
                 searched < 0.92 * random,
                 "spp {spp} tile {m} dims {d}: {searched} against {random}"
