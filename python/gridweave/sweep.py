@@ -254,9 +254,13 @@ def read_results(out: str | os.PathLike[str]) -> Any:
     if not path.exists():
         return _frame([])
     try:
-        return pd.read_parquet(path)
+        df = pd.read_parquet(path)
     except Exception as e:  # noqa: BLE001 - any unreadable table gets the same message
         raise UsageError(f"{path} is not a results table of a sweep ({e}); move it away to start anew") from None
+    for m in METRICS:  # a table from before a measurement was added: not measured
+        if m not in df.columns:
+            df[m] = np.nan
+    return df
 
 
 def _write(out: Path, rows: list[dict[str, Any]]) -> None:
@@ -398,8 +402,9 @@ def summary(df: Any) -> Any:
 
 def plot(df: Any, out: str | os.PathLike[str]) -> list[Path]:
     """Plots of a sweep into ``out``: per scene, visible RMSE against spp (each method and
-    pattern, interleaved at its best tile) and against the tile size (interleaved, each spp and
-    pattern; the tile-less methods as flat lines), the mean over seeds with the seeds' range.
+    pattern, interleaved at its best tile), and against the tile size the visible RMSE, the
+    neighbour correlation and the render time (interleaved, each spp and pattern; the tile-less
+    methods' visible RMSE as flat lines), the mean over seeds with the seeds' range.
     Returns the files written."""
     import matplotlib
 
@@ -408,24 +413,26 @@ def plot(df: Any, out: str | os.PathLike[str]) -> list[Path]:
 
     from gridweave.io.atomic import atomic_path
 
+    def bars(ax: Any, x: Any, t: Any, col: str, label: str) -> None:
+        yerr = [t[f"{col}_mean"] - t[f"{col}_min"], t[f"{col}_max"] - t[f"{col}_mean"]]
+        ax.errorbar(x, t[f"{col}_mean"], yerr=yerr, marker="o", capsize=3, label=label)
+
     s = summary(df)
     written: list[Path] = []
     for scene, d in s.groupby("scene"):
-        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+        fig, axes = plt.subplots(2, 2, figsize=(11, 8.4))
+        a, b, c, t_ax = axes.ravel()
         for (method, pattern), e in d.groupby(["method", "pattern"]):
             best = e.loc[e.groupby("spp")["visible_rmse_mean"].idxmin()].sort_values("spp")
-            yerr = [best["visible_rmse_mean"] - best["visible_rmse_min"],
-                    best["visible_rmse_max"] - best["visible_rmse_mean"]]
-            a.errorbar(best["spp"], best["visible_rmse_mean"], yerr=yerr, marker="o", capsize=3,
-                       label=f"{method}, {pattern}")
+            bars(a, best["spp"], best, "visible_rmse", f"{method}, {pattern}")
             tiled = e[e["method"].isin(["interleaved", "raymarch"])]
             for spp, t in tiled.groupby("spp"):
                 t = t.sort_values("tile")
                 if len(t) > 1:
-                    yerr = [t["visible_rmse_mean"] - t["visible_rmse_min"],
-                            t["visible_rmse_max"] - t["visible_rmse_mean"]]
-                    b.errorbar(t["tile"], t["visible_rmse_mean"], yerr=yerr, marker="o", capsize=3,
-                               label=f"{method}, {pattern}, {spp}")
+                    label = f"{method}, {pattern}, {spp}"
+                    bars(b, t["tile"], t, "visible_rmse", label)
+                    bars(c, t["tile"], t, "neighbor_corr", label)
+                    bars(t_ax, t["tile"], t, "seconds", label)
             if method not in ("interleaved", "raymarch"):
                 for _, t in e.groupby("spp"):
                     b.axhline(float(t["visible_rmse_mean"].iloc[0]), ls="--", lw=0.8, color="grey")
@@ -434,7 +441,11 @@ def plot(df: Any, out: str | os.PathLike[str]) -> list[Path]:
               title=f"{scene}: against {unit} (interleaved: best tile)")
         b.set(xscale="log", yscale="log", xlabel="tile (px)", ylabel="visible RMSE (σ = 1 px)",
               title=f"{scene}: against the tile (dashed: no tile)")
-        for ax in (a, b):
+        c.set(xscale="log", xlabel="tile (px)", ylabel="neighbour correlation of the error",
+              title=f"{scene}: neighbour correlation")
+        t_ax.set(xscale="log", yscale="log", xlabel="tile (px)", ylabel="render time (s)",
+                 title=f"{scene}: render time (the basis apart)")
+        for ax in axes.ravel():
             if ax.get_legend_handles_labels()[0]:
                 ax.legend(fontsize=7)
             ax.grid(True, which="both", alpha=0.3)
