@@ -94,6 +94,16 @@ def test_resume_skips_finished_cells(config, serial, tmp_path):
     pd.testing.assert_frame_equal(_numbers(first), _numbers(third))
 
 
+def test_a_table_from_before_a_measurement_was_added_resumes(config, serial, tmp_path):
+    old = serial.drop(columns=["basis_seconds"]).iloc[1:]  # as written before basis_seconds
+    old.to_parquet(tmp_path / sweep.RESULTS, index=False)
+    back = sweep.read_results(tmp_path)
+    assert back["basis_seconds"].isna().all() and len(back) == len(serial) - 1
+    df = sweep.run(sweep.load_config(config), tmp_path, serial=True)
+    assert len(df) == len(serial) and df["basis_seconds"].isna().sum() == len(serial) - 1
+    pd.testing.assert_frame_equal(_numbers(df), _numbers(serial))
+
+
 def test_command_writes_table_summary_and_plots(config, serial, tmp_path):
     out = tmp_path / "out"
     out.mkdir()
