@@ -8,6 +8,7 @@
 //! project's scan converter; single samples (the independent method, the references, the
 //! light paths) cast rays through a bounding volume hierarchy.
 mod area;
+mod backends;
 mod bvh;
 pub(crate) mod camera;
 mod direct;
@@ -20,7 +21,9 @@ pub(crate) mod shadow_map;
 mod vpl;
 
 pub use area::{polygon_irradiance, AreaLight, MAX_RADIANCE};
+pub use backends::{LitGeometry, PinholeRays, RadiosityPlan};
 pub use bvh::{Bvh, Hit};
+pub use camera::SurfacePoint;
 pub use direct::{
     lit_reference, render_lit, shadow_texels, LitGridRaster, LitSampleRaster, TEXELS_PER_SAMPLE,
 };
@@ -31,7 +34,7 @@ pub use radiosity::{
     MAX_TILE,
 };
 pub use scenes::{cornell as cornell_scene, soft_shadows as soft_shadows_scene};
-pub use shadow_map::{ShadowMap, BIAS_TEXELS, MAX_SLOPE, MAX_TAN};
+pub use shadow_map::{tangents, ShadowMap, BIAS_TEXELS, MAX_SLOPE, MAX_TAN};
 pub use vpl::{generate as generate_vpls, Vpl, MAX_VPLS};
 
 #[cfg(test)]

@@ -15,7 +15,9 @@
 use super::fixed::{snap, Setup, SUBPIXEL};
 use super::grid::{cover_rows, setups, time_lens, Binned, Rows};
 use super::scene::Scene;
+use super::tile_rows::{band_tile_rows, ClassGrid, Passes, PixelBox, RowScratch, TileRows};
 use crate::error::{invalid, Result};
+use crate::interleave::{first_row, support_columns, support_rows, Filter};
 use crate::layout::{Grid, Layout};
 use crate::watch::Watch;
 use crate::wide::{add_indexed, Rgba, SimdPath};
@@ -25,6 +27,9 @@ use rayon::prelude::*;
 const BAND_BYTES: usize = 256 << 10;
 /// Grids of a moving or thin-lens scene set up at once (each has its own triangles).
 const SETUP_BATCH: usize = 16;
+/// Largest size of the passes' sample positions ([`Passes`]) before the per-grid path is
+/// taken instead.
+const PASS_BYTES: usize = 64 << 20;
 
 /// Where one grid's samples are and which pixels they fall into.
 struct GridGeo {
@@ -86,12 +91,19 @@ struct Triangles {
 }
 
 impl Triangles {
-    fn new(setups: Vec<Setup>, bg: [f32; 4], band_rows: usize, bands: usize) -> Triangles {
+    /// `apron`: how many pixels beyond its rows a band's samples reach (0 for the box).
+    fn new(
+        setups: Vec<Setup>,
+        bg: [f32; 4],
+        band_rows: usize,
+        bands: usize,
+        apron: f64,
+    ) -> Triangles {
         let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
         for (t, s) in setups.iter().enumerate() {
             // samples of pixel row j have fixed-point y in [256 j, 256 (j + 1)]
-            let j0 = ((s.y0 / SUBPIXEL).ceil() - 1.0).max(0.0) as usize;
-            let j1 = (s.y1 / SUBPIXEL).floor();
+            let j0 = ((s.y0 / SUBPIXEL - apron).ceil() - 1.0).max(0.0) as usize;
+            let j1 = (s.y1 / SUBPIXEL + apron).floor();
             if j1 < 0.0 {
                 continue;
             }
@@ -215,6 +227,10 @@ struct Scratch {
     bin: Vec<Binned>,
     idx: Vec<u32>,
     zb: Vec<f64>,
+    /// Weighted filters: each grid column's first pixel column and the start of its x
+    /// factors in `fx`.
+    cols: Vec<(u32, u32)>,
+    fx: Vec<f32>,
 }
 
 /// Adds the colours of one grid row's samples (`idx`: owners, palette indices) to the pixel
@@ -230,6 +246,44 @@ fn accumulate(idx: &[u32], palette: &[Rgba], geo: &GridGeo, dst: &mut [f32]) {
             }
         }
     }
+}
+
+/// Scan-converts grid rows `r0..r1` of one grid into `sc.idx` (owners, palette indices);
+/// `k`: the band (its triangles).
+#[inline(always)]
+fn cover_grid(gw: &GridWork, k: usize, r0: usize, r1: usize, flat: bool, sc: &mut Scratch) {
+    let geo = gw.geo;
+    sc.bin.clear();
+    for &t in &gw.tris.bins[k] {
+        let bx = gw.boxes[t as usize * gw.stride];
+        let (b0, b1) = ((bx.b0 as usize).max(r0), (bx.b1 as usize).min(r1));
+        if bx.a0 < bx.a1 && b0 < b1 {
+            sc.bin.push(Binned {
+                t,
+                a0: bx.a0 as usize,
+                a1: bx.a1 as usize,
+                b0,
+                b1,
+            });
+        }
+    }
+    let n = (r1 - r0) * geo.xf.len();
+    let none = gw.tris.setups.len() as u32;
+    sc.idx.clear();
+    sc.idx.resize(n, none);
+    if !flat {
+        sc.zb.clear();
+        sc.zb.resize(n, f64::INFINITY);
+    }
+    let rows = Rows {
+        tris: &gw.tris.setups,
+        xf: &geo.xf,
+        yf: &geo.yf,
+        ox: gw.grid.offset[0],
+        inv_sx: 1.0 / gw.grid.spacing[0],
+        flat,
+    };
+    cover_rows(&rows, &sc.bin, r0, &mut sc.idx, &mut sc.zb);
 }
 
 /// Renders `work`'s grids, in order, into the band of pixel rows `j0..` held in `out`.
@@ -250,39 +304,8 @@ fn band_grids(
         if r0 >= r1 {
             continue;
         }
-        sc.bin.clear();
-        for &t in &gw.tris.bins[k] {
-            let bx = gw.boxes[t as usize * gw.stride];
-            let (b0, b1) = ((bx.b0 as usize).max(r0), (bx.b1 as usize).min(r1));
-            if bx.a0 < bx.a1 && b0 < b1 {
-                sc.bin.push(Binned {
-                    t,
-                    a0: bx.a0 as usize,
-                    a1: bx.a1 as usize,
-                    b0,
-                    b1,
-                });
-            }
-        }
-        let wg = geo.xf.len();
-        let n = (r1 - r0) * wg;
-        let none = gw.tris.setups.len() as u32;
-        sc.idx.clear();
-        sc.idx.resize(n, none);
-        if !flat {
-            sc.zb.clear();
-            sc.zb.resize(n, f64::INFINITY);
-        }
-        let rows = Rows {
-            tris: &gw.tris.setups,
-            xf: &geo.xf,
-            yf: &geo.yf,
-            ox: gw.grid.offset[0],
-            inv_sx: 1.0 / gw.grid.spacing[0],
-            flat,
-        };
-        cover_rows(&rows, &sc.bin, r0, &mut sc.idx, &mut sc.zb);
-        for (b, owners) in (r0..r1).zip(sc.idx.chunks_exact(wg)) {
+        cover_grid(gw, k, r0, r1, flat, sc);
+        for (b, owners) in (r0..r1).zip(sc.idx.chunks_exact(geo.xf.len())) {
             let j = geo.rows[b] as usize - j0;
             accumulate(
                 owners,
@@ -290,6 +313,93 @@ fn band_grids(
                 geo,
                 &mut out[j * w * 4..(j + 1) * w * 4],
             );
+        }
+    }
+}
+
+/// As [`band_grids`] for a weighted filter, whose samples reach the pixels within its radius:
+/// each grid's rows of the band and its apron are scan-converted, then every pixel row of the
+/// band takes the weighted colours of the samples in its window, in the interleaver's order
+/// (grid, row, column, pixel column) and with its weights ([`Interleaver`]); `wsum`: the
+/// band's weights.
+///
+/// [`Interleaver`]: crate::interleave::Interleaver
+#[allow(clippy::too_many_arguments)]
+fn band_grids_weighted(
+    work: &[GridWork],
+    k: usize,
+    j0: usize,
+    out: &mut [f32],
+    wsum: &mut [f32],
+    w: usize,
+    filter: Filter,
+    flat: bool,
+    sc: &mut Scratch,
+) {
+    let r = filter.radius();
+    let j1 = j0 + wsum.len() / w;
+    // the heights of the samples that reach the band's rows
+    let (lo, _) = support_rows(j0, r);
+    let (_, hi) = support_rows(j1 - 1, r);
+    for gw in work {
+        let g = gw.grid;
+        let (wg, hg) = (g.size[0], g.size[1]);
+        let r0 = first_row(lo, g.offset[1], g.spacing[1]).min(hg);
+        let mut r1 = r0;
+        while r1 < hg && g.position(0, r1)[1] < hi {
+            r1 += 1;
+        }
+        if r0 >= r1 {
+            continue;
+        }
+        cover_grid(gw, k, r0, r1, flat, sc);
+        let palette = &gw.tris.palette;
+        // x does not depend on the row: each column's pixels and x factors, once
+        sc.cols.clear();
+        sc.fx.clear();
+        for a in 0..wg {
+            let x = g.position(a, 0)[0];
+            let cols = support_columns(x, r, w);
+            sc.cols.push((cols.start as u32, sc.fx.len() as u32));
+            for i in cols {
+                sc.fx.push(filter.factor((x - (i as f64 + 0.5)) as f32));
+            }
+        }
+        sc.cols.push((0, sc.fx.len() as u32));
+        for (jr, (srow, wrow)) in out
+            .chunks_exact_mut(4 * w)
+            .zip(wsum.chunks_exact_mut(w))
+            .enumerate()
+        {
+            let j = j0 + jr;
+            let cy = j as f64 + 0.5;
+            let (lo, hi) = support_rows(j, r);
+            for b in first_row(lo, g.offset[1], g.spacing[1])..hg {
+                let y = g.position(0, b)[1];
+                if y >= hi {
+                    break;
+                }
+                if y < lo {
+                    continue;
+                }
+                let owners = &sc.idx[(b - r0) * wg..(b - r0 + 1) * wg];
+                let fy = filter.factor((y - cy) as f32);
+                for (a, &o) in owners.iter().enumerate() {
+                    let px = palette[o as usize].0;
+                    let ((i0, f0), (_, f1)) = (sc.cols[a], sc.cols[a + 1]);
+                    let fxs = &sc.fx[f0 as usize..f1 as usize];
+                    for (i, &fx) in (i0 as usize..).zip(fxs) {
+                        // the interleaver's weight, factor(dx) · factor(dy)
+                        let wt = fx * fy;
+                        if wt > 0.0 {
+                            for c in 0..4 {
+                                srow[i * 4 + c] += wt * px[c];
+                            }
+                            wrow[i] += wt;
+                        }
+                    }
+                }
+            }
         }
     }
 }
@@ -332,6 +442,23 @@ pub fn render_bands_watched(
     path: SimdPath,
     watch: &Watch,
 ) -> Result<Vec<f32>> {
+    render_bands_filtered(scene, layout, Filter::Box, path, watch)
+}
+
+/// As [`render_bands_watched`] with any pixel filter: a weighted filter (tent, Gaussian)
+/// reaches into neighbouring pixels, so each band also scan-converts the grid rows of an
+/// apron of the filter's radius above and below it, and its pixels take the interleaver's
+/// weights in the interleaver's order: the image is bit for bit that of
+/// [`render_grids`](crate::interleave::render_grids) with the filter.
+pub fn render_bands_filtered(
+    scene: &Scene,
+    layout: &Layout,
+    filter: Filter,
+    path: SimdPath,
+    watch: &Watch,
+) -> Result<Vec<f32>> {
+    filter.validate()?;
+    let boxf = filter == Filter::Box;
     if layout.is_per_pixel() {
         return Err(invalid(
             "a per-pixel (independent) layout has no grids; render it sample by sample",
@@ -350,10 +477,28 @@ pub fn render_bands_watched(
     let geos: Vec<GridGeo> = grids.par_iter().map(GridGeo::new).collect();
     let groups = count_groups(&geos, w, h);
     let moving = scene.has_motion() || scene.has_lens();
-    let fixed = (!moving)
-        .then(|| Triangles::new(setups(scene, [w, h], 0.5, [0.5, 0.5]), bg, band_rows, bands));
+    // grid rows of samples that reach a band lie within the filter's radius of it (one
+    // more pixel for the snapping of the sample positions)
+    let apron = if boxf { 0.0 } else { filter.radius() + 1.0 };
+    if boxf && !moving && flat {
+        if let Some(out) = render_tile_rows(scene, &geos, &groups, [w, h], band_rows, path, watch)?
+        {
+            return Ok(out);
+        }
+    }
+    let fixed = (!moving).then(|| {
+        Triangles::new(
+            setups(scene, [w, h], 0.5, [0.5, 0.5]),
+            bg,
+            band_rows,
+            bands,
+            apron,
+        )
+    });
     let batch = if moving { SETUP_BATCH } else { 4 * SETUP_BATCH };
     let mut out = vec![0.0f32; w * h * 4];
+    // the weighted filters' sums of weights (the box filter's counts are known in advance)
+    let mut wsum = vec![0.0f32; if boxf { 0 } else { w * h }];
     let n_batches = grids.len().div_ceil(batch);
     watch.add_work((n_batches * bands) as u64);
     for (bi, start) in (0..grids.len()).step_by(batch).enumerate() {
@@ -363,7 +508,13 @@ pub fn render_bands_watched(
                 .par_iter()
                 .map(|g| {
                     let (time, lens) = time_lens(&g.extra);
-                    Triangles::new(setups(scene, [w, h], time, lens), bg, band_rows, bands)
+                    Triangles::new(
+                        setups(scene, [w, h], time, lens),
+                        bg,
+                        band_rows,
+                        bands,
+                        apron,
+                    )
                 })
                 .collect()
         } else {
@@ -417,29 +568,175 @@ pub fn render_bands_watched(
             })
             .collect();
         let last = bi + 1 == n_batches;
+        let mut wbands: Vec<&mut [f32]> = if boxf {
+            (0..bands).map(|_| <&mut [f32]>::default()).collect()
+        } else {
+            wsum.chunks_mut(band_rows * w).collect()
+        };
         out.par_chunks_mut(band_rows * w * 4)
+            .zip(wbands.par_iter_mut())
             .enumerate()
-            .try_for_each_init(Scratch::default, |sc, (k, band)| -> Result<()> {
+            .try_for_each_init(Scratch::default, |sc, (k, (band, wband))| -> Result<()> {
                 watch.check()?;
-                crate::wide_dispatch!(
-                    path,
-                    (
-                        work: &[GridWork] = &work,
-                        k: usize = k,
-                        j0: usize = k * band_rows,
-                        out: &mut [f32] = band,
-                        w: usize = w,
-                        flat: bool = flat,
-                        sc: &mut Scratch = sc,
-                    ) -> () {
-                        band_grids(work, k, j0, out, w, flat, sc)
+                if boxf {
+                    crate::wide_dispatch!(
+                        path,
+                        (
+                            work: &[GridWork] = &work,
+                            k: usize = k,
+                            j0: usize = k * band_rows,
+                            out: &mut [f32] = band,
+                            w: usize = w,
+                            flat: bool = flat,
+                            sc: &mut Scratch = sc,
+                        ) -> () {
+                            band_grids(work, k, j0, out, w, flat, sc)
+                        }
+                    );
+                    if last {
+                        finish_band(band, k * band_rows, w, &groups);
                     }
-                );
-                if last {
-                    finish_band(band, k * band_rows, w, &groups);
+                } else {
+                    crate::wide_dispatch!(
+                        path,
+                        (
+                            work: &[GridWork] = &work,
+                            k: usize = k,
+                            j0: usize = k * band_rows,
+                            out: &mut [f32] = band,
+                            wsum: &mut [f32] = wband,
+                            w: usize = w,
+                            filter: Filter = filter,
+                            flat: bool = flat,
+                            sc: &mut Scratch = sc,
+                        ) -> () {
+                            band_grids_weighted(work, k, j0, out, wsum, w, filter, flat, sc)
+                        }
+                    );
+                    if last {
+                        // the interleaver's normalisation
+                        for (px, &wt) in band.chunks_exact_mut(4).zip(wband.iter()) {
+                            for v in px {
+                                *v = if wt > 0.0 { *v / wt } else { 0.0 };
+                            }
+                        }
+                    }
                 }
                 watch.advance(1)
             })?;
     }
     Ok(out)
+}
+
+/// The spacing (mx, my) when every grid with samples has whole-pixel spacing and puts sample
+/// (a, b) into pixel (first + a·mx, first + b·my) exactly.
+fn whole_pixel_spacing(geos: &[GridGeo]) -> Option<(usize, usize)> {
+    let whole = |v: &[u32]| -> Option<(usize, Option<usize>)> {
+        match v {
+            [] => None,
+            [c] => Some((*c as usize, None)),
+            [c0, c1, ..] => {
+                let step = c1.checked_sub(*c0).filter(|&s| s > 0)?;
+                (v.iter()
+                    .enumerate()
+                    .all(|(a, &c)| c == c0 + a as u32 * step))
+                .then_some((*c0 as usize, Some(step as usize)))
+            }
+        }
+    };
+    let (mut mx, mut my) = (None, None);
+    for geo in geos
+        .iter()
+        .filter(|g| !g.cols.is_empty() && !g.rows.is_empty())
+    {
+        for (step, m) in [
+            (whole(&geo.cols)?.1, &mut mx),
+            (whole(&geo.rows)?.1, &mut my),
+        ] {
+            match (step, *m) {
+                (Some(s), None) => *m = Some(s),
+                (Some(s), Some(t)) if s != t => return None,
+                _ => {}
+            }
+        }
+    }
+    // grids of a single column or row: any spacing wider than the image
+    let big = geos.iter().map(|g| g.cols.len().max(g.rows.len())).max()? + 1;
+    let (mx, my) = (mx.unwrap_or(big), my.unwrap_or(big));
+    // one sample per pixel and pass
+    (mx >= 1 && my >= 1).then_some((mx, my))
+}
+
+/// The fused renderer for tiles of whole pixels in static 2-D scenes: full-resolution rows
+/// ([`super::tile_rows`]). None when the layout is not of that kind (or its passes would
+/// need more than [`PASS_BYTES`]).
+fn render_tile_rows(
+    scene: &Scene,
+    geos: &[GridGeo],
+    groups: &[CountGroup],
+    [w, h]: [usize; 2],
+    band_rows: usize,
+    path: SimdPath,
+    watch: &Watch,
+) -> Result<Option<Vec<f32>>> {
+    let Some((mx, my)) = whole_pixel_spacing(geos) else {
+        return Ok(None);
+    };
+    let used: Vec<&GridGeo> = geos
+        .iter()
+        .filter(|g| !g.cols.is_empty() && !g.rows.is_empty())
+        .collect();
+    let first = |g: &GridGeo| [g.cols[0] as usize, g.rows[0] as usize];
+    let n_passes = Passes::count(used.iter().map(|g| first(g)), mx, my);
+    if n_passes.saturating_mul(w).saturating_mul(8) > PASS_BYTES {
+        return Ok(None);
+    }
+    let class_grids: Vec<ClassGrid> = used
+        .iter()
+        .map(|g| ClassGrid {
+            first: first(g),
+            xf: &g.xf,
+            yf: &g.yf,
+        })
+        .collect();
+    let passes = Passes::new(&class_grids, mx, my, w);
+    let bands = h.div_ceil(band_rows);
+    let tris = Triangles::new(
+        setups(scene, [w, h], 0.5, [0.5, 0.5]),
+        scene.background,
+        band_rows,
+        bands,
+        0.0,
+    );
+    let boxes: Vec<PixelBox> = tris.setups.iter().map(|s| PixelBox::new(s, w, h)).collect();
+    let mut palette = tris.palette.clone();
+    palette.push(Rgba([0.0; 4]));
+    let tr = TileRows {
+        passes: &passes,
+        tris: &tris.setups,
+        boxes: &boxes,
+        palette: &palette,
+    };
+    let mut out = vec![0.0f32; w * h * 4];
+    watch.add_work(bands as u64);
+    out.par_chunks_mut(band_rows * w * 4)
+        .enumerate()
+        .try_for_each_init(RowScratch::default, |sc, (k, band)| -> Result<()> {
+            watch.check()?;
+            crate::wide_dispatch!(
+                path,
+                (
+                    tr: &TileRows = &tr,
+                    bin: &[u32] = &tris.bins[k],
+                    j0: usize = k * band_rows,
+                    out: &mut [f32] = band,
+                    sc: &mut RowScratch = sc,
+                ) -> () {
+                    band_tile_rows(tr, bin, j0, out, sc)
+                }
+            );
+            finish_band(band, k * band_rows, w, groups);
+            watch.advance(1)
+        })?;
+    Ok(Some(out))
 }

@@ -579,19 +579,30 @@ fn fused_bands_equal_the_grid_image_path_on_every_builtin_scene() {
         let scene = builtin(name).unwrap();
         let dims = scene.sample_dims();
         let size = [61 + 7 * (i % 3), 45 + 5 * (i % 2)];
+        // tiles of whole pixels (2, 3: not a divisor of the lane count, 4 with the basis made
+        // for interleaving, whose pixels all get the same count) run as full-resolution
+        // passes in static 2-D scenes; blue noise leaves some pixels of a tile fewer samples
         let cases = [
-            (Method::Interleaved, 4, 2.0),
-            (Method::Interleaved, 3, 1.7),
-            (Method::Accumulation, 4, 1.0),
+            (Method::Interleaved, PatternKind::BlueNoise, 4, 2.0, size),
+            (Method::Interleaved, PatternKind::BlueNoise, 3, 1.7, size),
+            (Method::Accumulation, PatternKind::BlueNoise, 4, 1.0, size),
+            (Method::Interleaved, PatternKind::BlueNoise, 2, 3.0, size),
+            (
+                Method::Interleaved,
+                PatternKind::InterleavedBn,
+                2,
+                4.0,
+                size,
+            ),
+            (Method::Interleaved, PatternKind::BlueNoise, 2, 2.0, [5, 3]),
         ];
-        for (method, spp, tile) in cases {
-            let layout =
-                Layout::for_method(method, PatternKind::BlueNoise, spp, dims, tile, size, 7)
-                    .unwrap();
+        for (method, kind, spp, tile, size) in cases {
+            let layout = Layout::for_method(method, kind, spp, dims, tile, size, 7).unwrap();
             let want = grid_image_render(&scene, &layout);
             let path = paths[(i + spp) % paths.len()];
             let got = render_bands(&scene, &layout, path).unwrap();
-            assert_bits_equal(&got, &want, &format!("{name} {method} tile {tile} {path}"));
+            let what = format!("{name} {method} {kind} tile {tile} {size:?} {path}");
+            assert_bits_equal(&got, &want, &what);
         }
     }
 }
@@ -649,4 +660,53 @@ fn render_with_the_box_filter_is_the_grid_image_path() {
         &grid_image_render(&scene, &layout),
         "wheel",
     );
+}
+
+#[test]
+fn weighted_filter_bands_equal_the_grid_image_path() {
+    // bands of 14 rows at 1100 wide, so the filters' aprons cross band borders; a static
+    // 2-D scene, a moving one and the thin-lens 3-D one; integer and fractional tiles
+    let filters = [
+        Filter::Tent { radius: 1.5 },
+        Filter::Gaussian {
+            sigma: 0.6,
+            radius: 1.8,
+        },
+    ];
+    let paths = crate::wide::SimdPath::available();
+    for (i, name) in ["star-triangles", "wheel", "dof"].iter().enumerate() {
+        let scene = builtin(name).unwrap();
+        let size = [1100, 37 + 4 * i];
+        for (k, (method, tile)) in [(Method::Interleaved, 2.0), (Method::Interleaved, 1.7)]
+            .into_iter()
+            .chain([(Method::Accumulation, 1.0)])
+            .enumerate()
+        {
+            let filter = filters[(i + k) % 2];
+            let layout = Layout::for_method(
+                method,
+                PatternKind::BlueNoise,
+                3,
+                scene.sample_dims(),
+                tile,
+                size,
+                5,
+            )
+            .unwrap();
+            let gr = GridRaster::new(&scene, size).unwrap();
+            let want = render_grids(&layout, &gr, filter).unwrap();
+            let path = paths[(i + k) % paths.len()];
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(1 + 2 * (k % 2))
+                .build()
+                .unwrap();
+            let got = pool
+                .install(|| {
+                    render_bands_filtered(&scene, &layout, filter, path, crate::Watch::none())
+                })
+                .unwrap();
+            let what = format!("{name} {method} tile {tile} {filter:?} {path}");
+            assert_bits_equal(&got, &want, &what);
+        }
+    }
 }
