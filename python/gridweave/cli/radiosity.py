@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from gridweave.cli.progress import status
+from gridweave.cli.progress import NativeBar, status
 from gridweave.errors import UsageError
 from gridweave.lights import DEFAULT_CLAMP, RADIOSITY_FILTERS, RADIOSITY_METHODS
 
@@ -41,6 +41,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--metrics", help="write metrics against the 'all' image (JSON)")
     p.add_argument("--no-flip", action="store_true", help="skip the FLIP metric")
     p.add_argument("--quiet", action="store_true")
+    from gridweave.gpu import add_backend_argument
+
+    add_backend_argument(p)
     p.set_defaults(func=run)
 
 
@@ -60,16 +63,18 @@ def run(args: argparse.Namespace) -> int:
     scene = Scene(args.scene)
     if not scene.lit:
         raise UsageError(f"scene {scene.name!r} has no area light (try 'cornell' or 'soft-shadows')")
-    kw = dict(vpls=args.vpls, tile=args.tile, size=args.size, seed=args.seed, clamp=args.clamp)
+    kw = dict(vpls=args.vpls, tile=args.tile, size=args.size, seed=args.seed, clamp=args.clamp, backend=args.backend)
     status(f"radiosity of {scene.name} ({args.method}, {args.vpls} VPLs, tile {args.tile}, {args.size})", args.quiet)
     t0 = time.perf_counter()
-    img = radiosity(scene, method=args.method, filter=args.filter, **kw)
+    with NativeBar("radiosity", args.quiet) as bar:
+        img = radiosity(scene, method=args.method, filter=args.filter, progress=bar, **kw)
     seconds = time.perf_counter() - t0
     info: dict[str, Any] | None = None
     if args.metrics:
         status("computing the 'all' image", args.quiet)
         t1 = time.perf_counter()
-        ref = radiosity(scene, method="all", filter="none", **kw)
+        with NativeBar("all VPLs", args.quiet) as bar:
+            ref = radiosity(scene, method="all", filter="none", progress=bar, **kw)
         info = {
             "scene": scene.name, "method": args.method, "vpls": args.vpls, "tile": args.tile,
             "filter": args.filter, "size": [img.shape[1], img.shape[0]], "seed": args.seed, "clamp": args.clamp,
