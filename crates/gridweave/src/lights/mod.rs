@@ -5,8 +5,9 @@
 //! Lit scenes are static 3-D scenes seen through a pinhole camera; their shaded objects are
 //! Lambertian with their colour as albedo. A render's basis pattern is 4-D: (x, y) and the
 //! light sample (s, t) on the parallelogram. Grids use shadow maps rasterized with the
-//! project's scan converter; single samples (the independent method, the references, the
-//! light paths) cast rays through a bounding volume hierarchy.
+//! project's scan converter (a frustum fitted to the visible receivers per light sample, a
+//! hemicube per VPL), sized by the samples they shade; single samples (the independent
+//! method, the references, the light paths) cast rays through a bounding volume hierarchy.
 mod area;
 mod backends;
 mod bvh;
@@ -34,7 +35,7 @@ pub use radiosity::{
     MAX_TILE,
 };
 pub use scenes::{cornell as cornell_scene, soft_shadows as soft_shadows_scene};
-pub use shadow_map::{tangents, ShadowMap, BIAS_TEXELS, MAX_SLOPE, MAX_TAN};
+pub use shadow_map::{tangents, MapFace, ShadowMap, BIAS_TEXELS, MAX_SLOPE, MAX_TAN};
 pub use vpl::{generate as generate_vpls, Vpl, MAX_VPLS};
 
 #[cfg(test)]
