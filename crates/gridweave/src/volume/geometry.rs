@@ -105,8 +105,12 @@ impl<'a> Geometry<'a> {
     }
 
     /// Renders every pixel class (each with its own depth offset) straight into its pixels of
-    /// the full image, image rows in parallel: the same samples as rendering each class into
-    /// its own low-resolution image and interleaving, without the class images.
+    /// the full image, bands of m image rows (one tile row) in parallel: the same samples as
+    /// rendering each class into its own low-resolution image and interleaving, without the
+    /// class images. A packet is a compact block of the band's pixels (16 / m columns by the
+    /// m rows: all classes of a few tiles, each lane with its class's offset), not 16 pixels
+    /// of one class spread over 16 tiles of a row, so its rays stay as close together as
+    /// those of an image without classes.
     pub(super) fn render_classes(
         &self,
         classes: &ClassLayout,
@@ -115,29 +119,56 @@ impl<'a> Geometry<'a> {
     ) -> Result<Vec<f32>> {
         let m = classes.tile();
         let [w, h] = classes.size();
-        let mut by_row: Vec<Vec<(&Grid, usize, f64)>> = vec![Vec::new(); m];
-        for (g, i, j, offset) in classes.classes() {
-            by_row[j].push((g, i, offset));
-        }
+        let grids = classes.layout().grids();
+        let offsets = classes.offsets();
+        let cw = (LANES / m).max(1);
         let mut out = vec![0.0f32; w * h * 4];
         watch.add_work(h as u64);
-        out.par_chunks_mut(w * 4)
+        out.par_chunks_mut(w * 4 * m)
             .enumerate()
-            .try_for_each(|(y, row)| {
+            .try_for_each(|(b, band)| {
                 watch.check()?;
-                let b = y / m;
-                for &(g, i0, offset) in &by_row[y % m] {
-                    if b >= g.size[1] {
-                        continue;
+                let rows = band.len() / (w * 4);
+                let mut rays = [None; LANES];
+                let mut offs = [0.0f64; LANES];
+                let mut px = [0usize; LANES];
+                let mut cols = [[0.0f32; 4]; LANES];
+                let mut n = 0;
+                // the packet's colours go straight into their pixels
+                let mut flush = |n: &mut usize,
+                                 rays: &[Option<IndexRay>; LANES],
+                                 offs: &[f64; LANES],
+                                 px: &[usize; LANES]| {
+                    let k = std::mem::take(n);
+                    if k == 0 {
+                        return;
                     }
-                    // packets of neighbouring pixels of the class, scattered straight into
-                    // their pixels
-                    self.packets(g, b, offset, f, |a, c| {
-                        let x = i0 + a * m;
-                        row[x * 4..x * 4 + 4].copy_from_slice(c);
-                    });
+                    if rays[..k].iter().any(Option::is_some) {
+                        f(&rays[..k], &offs[..k], &mut cols[..k]);
+                    } else {
+                        cols = [[0.0; 4]; LANES];
+                    }
+                    for (c, &p) in cols[..k].iter().zip(&px[..k]) {
+                        band[p * 4..p * 4 + 4].copy_from_slice(c);
+                    }
+                };
+                for x0 in (0..w).step_by(cw) {
+                    for j in 0..rows {
+                        for x in x0..(x0 + cw).min(w) {
+                            let k = j * m + x % m;
+                            let p = grids[k].position(x / m, b);
+                            rays[n] = self.index_ray(p[0], p[1]);
+                            offs[n] = offsets[k];
+                            px[n] = j * w + x;
+                            n += 1;
+                            if n == LANES {
+                                flush(&mut n, &rays, &offs, &px);
+                            }
+                        }
+                    }
+                    flush(&mut n, &rays, &offs, &px);
                 }
-                watch.advance(1)
+                watch.advance(rows as u64)
             })?;
         Ok(out)
     }
@@ -155,6 +186,7 @@ impl<'a> Geometry<'a> {
     ) {
         let mut rays = [None; LANES];
         let mut cols = [[0.0f32; 4]; LANES];
+        let offs = [offset; LANES];
         for a0 in (0..g.size[0]).step_by(LANES) {
             let n = LANES.min(g.size[0] - a0);
             for (l, r) in rays[..n].iter_mut().enumerate() {
@@ -162,7 +194,7 @@ impl<'a> Geometry<'a> {
                 *r = self.index_ray(p[0], p[1]);
             }
             if rays[..n].iter().any(Option::is_some) {
-                f(&rays[..n], offset, &mut cols[..n]);
+                f(&rays[..n], &offs[..n], &mut cols[..n]);
             } else {
                 cols = [[0.0; 4]; LANES];
             }

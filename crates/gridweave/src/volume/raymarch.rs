@@ -98,13 +98,13 @@ impl<'a> RayMarcher<'a> {
         &self,
         f: &Fetch<'_>,
         rays: &[Option<IndexRay>],
-        offset: f64,
+        offsets: &[f64],
         q8: bool,
         out: &mut [[f32; 4]],
     ) {
-        debug_assert!(rays.len() <= L && out.len() == rays.len());
+        debug_assert!(rays.len() <= L && out.len() == rays.len() && offsets.len() == rays.len());
         let mut p = Lanes::<L>::default();
-        for (l, r) in rays.iter().enumerate().take(L) {
+        for (l, (r, &offset)) in rays.iter().zip(offsets).enumerate().take(L) {
             let Some(r) = r else { continue };
             let dz = self.step / r.len;
             // samples z0 + (k + δ)·dz from the box entry, kept where they can meet visible blocks
@@ -164,7 +164,7 @@ impl<'a> RayMarcher<'a> {
                     m: &RayMarcher<'_> = self,
                     f: &Fetch<'_> = &f,
                     rays: &[Option<IndexRay>] = rays,
-                    o: f64 = o,
+                    o: &[f64] = o,
                     q8: bool = q8,
                     out: &mut [[f32; 4]] = out,
                 ) -> () {

@@ -105,17 +105,17 @@ impl<'a> Slicer<'a> {
         &self,
         f: &Fetch<'_>,
         rays: &[Option<IndexRay>],
-        offset: f64,
+        offsets: &[f64],
         q8: bool,
         persp: bool,
         out: &mut [[f32; 4]],
     ) {
         let g = &self.geo;
         let d = g.delta;
-        debug_assert!(rays.len() <= L && out.len() == rays.len());
+        debug_assert!(rays.len() <= L && out.len() == rays.len() && offsets.len() == rays.len());
         let mut p = Lanes::<L>::default();
         let mut ratio = [0f32; L];
-        for (l, r) in rays.iter().enumerate().take(L) {
+        for (l, (r, &offset)) in rays.iter().zip(offsets).enumerate().take(L) {
             let Some(r) = r else { continue };
             // planes k with near + (k + δ)Δ in [z0, z1]
             let k_lo = ((r.c0 - g.near) / d - offset).ceil().max(0.0);
@@ -182,7 +182,7 @@ impl<'a> Slicer<'a> {
                     s: &Slicer<'_> = self,
                     f: &Fetch<'_> = &f,
                     rays: &[Option<IndexRay>] = rays,
-                    o: f64 = o,
+                    o: &[f64] = o,
                     q8: bool = q8,
                     persp: bool = persp,
                     out: &mut [[f32; 4]] = out,

@@ -523,8 +523,9 @@ fn a_packet_lane_equals_its_ray_rendered_alone() {
             let f = s.fetch();
             s.geo
                 .render_classes(c, Watch::none(), &|rays, o, out| {
-                    for (r, px) in rays.iter().zip(out.iter_mut()) {
-                        let (r, px) = (std::slice::from_ref(r), std::slice::from_mut(px));
+                    for ((r, o), px) in rays.iter().zip(o).zip(out.iter_mut()) {
+                        let (r, o) = (std::slice::from_ref(r), std::slice::from_ref(o));
+                        let px = std::slice::from_mut(px);
                         s.composite::<1>(&f, r, o, q8, persp, px);
                     }
                 })
@@ -534,8 +535,9 @@ fn a_packet_lane_equals_its_ray_rendered_alone() {
             let f = m.fetch();
             m.geo
                 .render_classes(c, Watch::none(), &|rays, o, out| {
-                    for (r, px) in rays.iter().zip(out.iter_mut()) {
-                        let (r, px) = (std::slice::from_ref(r), std::slice::from_mut(px));
+                    for ((r, o), px) in rays.iter().zip(o).zip(out.iter_mut()) {
+                        let (r, o) = (std::slice::from_ref(r), std::slice::from_ref(o));
+                        let px = std::slice::from_mut(px);
                         m.march::<1>(&f, r, o, q8, px);
                     }
                 })
