@@ -100,13 +100,15 @@ impl<'a> Fetch<'a> {
         v
     }
 
-    /// Asks the cache for the voxels of the first and the last lane's cells `ahead` voxel
-    /// indices away (a few samples further on: the rays step to new voxel rows at every sample,
-    /// and gathers do not train the hardware prefetchers). Only a hint: results do not change.
+    /// Asks the cache for the voxels of a few lanes' cells `ahead` voxel indices away (a few
+    /// samples further on: the rays step to new voxel rows at every sample, and gathers do not
+    /// train the hardware prefetchers). The lanes are the first two of each half and the last:
+    /// in a packet of a 2 × 2 tile's classes (8 columns by 2 rows) the first lane of every
+    /// class, whose rows lie at another depth. Only a hint: results do not change.
     #[inline(always)]
     pub(super) fn prefetch<const L: usize>(&self, c: &[[u32; L]; 3], ahead: &[[f32; L]; 3]) {
         #[cfg(target_arch = "x86_64")]
-        for l in [0, L / 2, L - 1] {
+        for l in [0, 1 % L, L / 2, (L / 2 + 1) % L, L - 1] {
             let at = |a: usize| (c[a][l] as f32 + ahead[a][l]) as isize;
             let (nx, nxy) = (self.nx as isize, self.nxy as isize);
             let b = at(2) * nxy + at(1) * nx + at(0);
