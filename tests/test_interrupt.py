@@ -61,7 +61,7 @@ LONG_CALLS = {
     "volume": lambda: volume.render_volume(volume.load_volume("mlobb:64"), planes=4096, size=(2048, 2048)),
     "pattern": lambda: patterns.generate("fpo", 1 << 16),
     "lit render": lambda: gridweave.render("soft-shadows", spp=64, pattern="sobol", size=(2048, 2048)),
-    "radiosity": lambda: radiosity("cornell", vpls=4096, method="all", filter="none", size=(2048, 2048)),
+    "radiosity": lambda: radiosity("cornell", vpls=4096, method="all", filter="none", size=(1024, 1024)),
 }
 
 

@@ -21,7 +21,8 @@ use std::f64::consts::PI;
 /// the light), so an accumulation-buffer grid (every pixel) gets a map of 4 texels per pixel
 /// and an interleaved grid (1/m² of the pixels) a map of 1/m² of those texels.
 pub const TEXELS_PER_SAMPLE: f64 = 4.0;
-/// Fewest texels of a light sample's shadow map.
+/// Fewest texels of a light sample's shadow map: on small images the rule above would give
+/// texels wider than thin occluders (the fence's slats), whose shadows would vanish.
 const MIN_TEXELS: usize = 128 * 128;
 /// Near plane of shadow maps as a fraction of the scene's diagonal.
 pub(crate) const NEAR: f64 = 1e-4;
@@ -29,7 +30,7 @@ pub(crate) const NEAR: f64 = 1e-4;
 const RAY_EPS: f64 = 1e-6;
 
 /// The texels of the shadow map of a light sample shaded at `samples` camera samples
-/// ([`TEXELS_PER_SAMPLE`] each, at least 64 × 64).
+/// ([`TEXELS_PER_SAMPLE`] each, at least 128 × 128).
 pub fn shadow_texels(samples: usize) -> usize {
     ((samples as f64 * TEXELS_PER_SAMPLE).round() as usize).max(MIN_TEXELS)
 }

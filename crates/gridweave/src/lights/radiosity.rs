@@ -197,12 +197,19 @@ pub fn radiosity_watched(scene: &Scene, o: &RadiosityOptions, watch: &Watch) -> 
             o.vpls
         )));
     }
+    // the work, announced before the set-up: the VPLs to apply
+    watch.add_work(match o.method {
+        RadiosityMethod::Accumulation => o.vpls / classes,
+        _ => o.vpls,
+    } as u64);
     let tris = world_triangles(scene);
     let (lo, hi) = bounds(&tris);
     let diag = norm(sub(hi, lo)).max(1e-12);
     let floor2 = (o.clamp * diag).powi(2);
     let bvh = Bvh::new(tris.clone());
     let gb = gbuffer(scene, &tris, o.size);
+    // the set-up phases are short, but large images make them worth a check each
+    watch.check()?;
     let shaded = match o.method {
         RadiosityMethod::Interleaved => (w * h).div_ceil(classes),
         _ => w * h,
@@ -248,7 +255,7 @@ pub fn radiosity_watched(scene: &Scene, o: &RadiosityOptions, watch: &Watch) -> 
             pixels[assign[(k / w % m) * m + k % w % m]].push(k as u32);
         }
     }
-    watch.add_work(vpls.len() as u64);
+    watch.check()?;
     let mut e = vec![[0.0f32; 3]; w * h];
     for (range, idx) in subsets.iter().zip(&pixels) {
         let scale = total / range.len() as f64;
