@@ -21,6 +21,8 @@ use crate::error::{invalid, Error, Result};
 use crate::layout::{Grid, MAX_PIXELS};
 use crate::raster::{norm, sub, Pose, Scene, ScreenTriangle};
 use crate::rng::Stream;
+use crate::watch::Watch;
+use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::ops::Range;
 
@@ -155,8 +157,14 @@ pub struct RadiosityPlan {
 }
 
 impl RadiosityPlan {
-    /// Checks the options as [`radiosity`](super::radiosity) does and makes the plan.
+    /// Checks the options and makes the plan [`radiosity`](super::radiosity) renders.
     pub fn new(scene: &Scene, o: &RadiosityOptions) -> Result<Self> {
+        Self::watched(scene, o, Watch::none())
+    }
+
+    /// As [`new`](Self::new), announcing the VPLs to apply on `watch` before the set-up and
+    /// checking it between the set-up phases (each short, but worth a check on large images).
+    pub fn watched(scene: &Scene, o: &RadiosityOptions, watch: &Watch) -> Result<Self> {
         scene.validate()?;
         let light = scene
             .area_light
@@ -189,6 +197,10 @@ impl RadiosityPlan {
                 o.vpls
             )));
         }
+        watch.add_work(match o.method {
+            RadiosityMethod::Accumulation => o.vpls / classes,
+            _ => o.vpls,
+        } as u64);
         let triangles = world_triangles(scene);
         let (lo, hi) = bounds(&triangles);
         let diag = norm(sub(hi, lo)).max(1e-12);
@@ -208,12 +220,16 @@ impl RadiosityPlan {
             RadiosityMethod::Interleaved => {
                 let v = generate(light, &bvh, o.vpls, o.seed)?;
                 let n = v.len();
+                // contiguous blocks of the quasi-random sequence: each well spread by itself
                 let s = (0..classes)
                     .map(|c| c * n / classes..(c + 1) * n / classes)
                     .collect();
                 (v, s)
             }
         };
+        watch.check()?;
+        // pixel class → subset: a seeded permutation, so neighbouring classes get unrelated
+        // subsets
         let assign = if subsets.len() == 1 {
             vec![0; classes]
         } else {
@@ -229,7 +245,7 @@ impl RadiosityPlan {
             extra: Vec::new(),
         });
         let points = ids
-            .iter()
+            .par_iter()
             .enumerate()
             .map(|(k, &id)| {
                 (id != NONE && triangles[id as usize].shaded).then(|| {
@@ -237,6 +253,7 @@ impl RadiosityPlan {
                 })
             })
             .collect();
+        watch.check()?;
         Ok(RadiosityPlan {
             vpls,
             subsets,

@@ -4,18 +4,10 @@
 //! (`accumulation`), or the N VPLs split into m² subsets with pixel class c — pixel (i, j)
 //! with (i mod m, j mod m) — shaded by subset c (`interleaved`), then optionally the
 //! [`DiscontinuityFilter`] over the m × m neighbourhood.
-use super::bvh::Bvh;
-use super::camera::{Primary, SurfacePoint};
-use super::direct::NEAR;
-use super::discontinuity::DiscontinuityFilter;
-use super::geometry::{bounds, world_triangles};
-use super::scan::NONE;
+use super::backends::RadiosityPlan;
 use super::shadow_map::ShadowMap;
-use super::vpl::{check_vpls, generate, Vpl};
 use crate::error::{invalid, Error, Result};
-use crate::layout::{Grid, MAX_PIXELS};
-use crate::raster::{dot, norm, sub, Scene};
-use crate::rng::Stream;
+use crate::raster::{dot, sub, Scene};
 use crate::watch::Watch;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -128,34 +120,6 @@ pub fn vpl_shadow_res(pixels: usize) -> usize {
     ((pixels as f64).sqrt() / 4.0).round().clamp(16.0, 512.0) as usize
 }
 
-/// What the camera sees at the pixel centres.
-struct GBuffer {
-    ids: Vec<u32>,
-    points: Vec<Option<SurfacePoint>>,
-}
-
-fn gbuffer(scene: &Scene, tris: &[super::geometry::WorldTriangle], size: [usize; 2]) -> GBuffer {
-    let primary = Primary::new(scene, size);
-    let g = Grid {
-        index: 0,
-        offset: [0.5, 0.5],
-        spacing: [1.0, 1.0],
-        size,
-        extra: Vec::new(),
-    };
-    let ids = primary.grid(&g);
-    let w = size[0];
-    let points = ids
-        .par_iter()
-        .enumerate()
-        .map(|(k, &id)| {
-            (id != NONE && tris[id as usize].shaded)
-                .then(|| primary.surface(tris, id, (k % w) as f64 + 0.5, (k / w) as f64 + 0.5))
-        })
-        .collect();
-    GBuffer { ids, points }
-}
-
 /// Renders instant radiosity: H × W × 4 linear RGBA. Lambertian surfaces show
 /// ρ/π · Σ Φ_k/π · V_k · G_k (clamped), unshaded ones their colour, misses the background.
 pub fn radiosity(scene: &Scene, o: &RadiosityOptions) -> Result<Vec<f32>> {
@@ -165,111 +129,33 @@ pub fn radiosity(scene: &Scene, o: &RadiosityOptions) -> Result<Vec<f32>> {
 /// As [`radiosity`], counting VPLs done on `watch` and stopping within a task of
 /// [`POINTS_PER_TASK`] points once it is cancelled ([`Error::Interrupted`]).
 pub fn radiosity_watched(scene: &Scene, o: &RadiosityOptions, watch: &Watch) -> Result<Vec<f32>> {
-    scene.validate()?;
-    let light = scene
-        .area_light
-        .as_ref()
-        .ok_or_else(|| invalid(format!("scene '{}' has no area light", scene.name)))?;
-    check_vpls(o.vpls)?;
-    if o.tile == 0 || o.tile > MAX_TILE {
-        return Err(invalid(format!(
-            "the tile must be between 1 and {MAX_TILE} pixels, got {}",
-            o.tile
-        )));
-    }
-    if !(o.clamp.is_finite() && (0.0..1.0).contains(&o.clamp)) {
-        return Err(invalid(format!(
-            "the clamp must be in [0, 1) (a fraction of the scene's diagonal), got {}",
-            o.clamp
-        )));
-    }
+    let plan = RadiosityPlan::watched(scene, o, watch)?;
     let [w, h] = o.size;
-    if w == 0 || h == 0 || w.saturating_mul(h) > MAX_PIXELS {
-        return Err(Error::TooLarge(format!(
-            "image size {w} × {h} must be between 1 × 1 and {MAX_PIXELS} pixels"
-        )));
-    }
-    let m = o.tile;
-    let classes = m * m;
-    if o.method != RadiosityMethod::All && o.vpls < classes {
-        return Err(invalid(format!(
-            "{} VPLs cannot be split over {classes} pixel classes (tile {m}): give at least {classes}",
-            o.vpls
-        )));
-    }
-    // the work, announced before the set-up: the VPLs to apply
-    watch.add_work(match o.method {
-        RadiosityMethod::Accumulation => o.vpls / classes,
-        _ => o.vpls,
-    } as u64);
-    let tris = world_triangles(scene);
-    let (lo, hi) = bounds(&tris);
-    let diag = norm(sub(hi, lo)).max(1e-12);
-    let floor2 = (o.clamp * diag).powi(2);
-    let bvh = Bvh::new(tris.clone());
-    let gb = gbuffer(scene, &tris, o.size);
-    // the set-up phases are short, but large images make them worth a check each
-    watch.check()?;
-    let shaded = match o.method {
-        RadiosityMethod::Interleaved => (w * h).div_ceil(classes),
-        _ => w * h,
-    };
-    let res = o.shadow_res.unwrap_or_else(|| vpl_shadow_res(shaded));
-    let near = NEAR * diag;
-
-    // the VPL sets and which one each pixel class uses
-    let (vpls, subsets): (Vec<Vpl>, Vec<std::ops::Range<usize>>) = match o.method {
-        RadiosityMethod::All => (
-            generate(light, &bvh, o.vpls, o.seed)?,
-            std::iter::once(0..o.vpls).collect(),
-        ),
-        RadiosityMethod::Accumulation => {
-            let n = o.vpls / classes;
-            (
-                generate(light, &bvh, n, o.seed)?,
-                std::iter::once(0..n).collect(),
-            )
-        }
-        RadiosityMethod::Interleaved => {
-            let v = generate(light, &bvh, o.vpls, o.seed)?;
-            let n = v.len();
-            // contiguous blocks of the quasi-random sequence: each well spread by itself
-            let s = (0..classes)
-                .map(|c| c * n / classes..(c + 1) * n / classes)
-                .collect();
-            (v, s)
-        }
-    };
-    let total = vpls.len() as f64;
-    // pixel class → subset: a seeded permutation, so neighbouring classes get unrelated subsets
-    let assign: Vec<usize> = if subsets.len() == 1 {
-        vec![0; classes]
-    } else {
-        Stream::new(o.seed, 0xc1a55).permutation(classes)
-    };
+    let (tris, res, near, floor2) = (&plan.triangles, plan.shadow_res, plan.near, plan.floor2);
     // each subset's shaded pixels, gathered into one contiguous list (the pixel classes it
     // shades, de-interleaved), so that a VPL's lookups run over neighbouring points
-    let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); subsets.len()];
-    for (k, p) in gb.points.iter().enumerate() {
+    let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); plan.subsets.len()];
+    for (k, p) in plan.points.iter().enumerate() {
         if p.is_some() {
-            pixels[assign[(k / w % m) * m + k % w % m]].push(k as u32);
+            pixels[plan.subset_of(k % w, k / w)].push(k as u32);
         }
     }
     watch.check()?;
     let mut e = vec![[0.0f32; 3]; w * h];
-    for (range, idx) in subsets.iter().zip(&pixels) {
-        let scale = total / range.len() as f64;
+    for (s, idx) in pixels.iter().enumerate() {
+        let range = plan.subsets[s].clone();
+        let scale = plan.scale(s);
         let pts: Vec<([f64; 3], [f64; 3])> = idx
             .par_iter()
-            .map(|&k| gb.points[k as usize].map_or(([0.0; 3], [0.0; 3]), |sp| (sp.p, sp.n)))
+            .map(|&k| plan.points[k as usize].map_or(([0.0; 3], [0.0; 3]), |sp| (sp.p, sp.n)))
             .collect();
         let mut sum = vec![[0.0f64; 3]; pts.len()];
-        for chunk in vpls[range.clone()].chunks(CHUNK) {
+        for chunk in plan.vpls[range].chunks(CHUNK) {
             let maps: Vec<ShadowMap> = chunk
                 .par_iter()
                 .map(|v| {
                     watch.check()?;
-                    Ok(ShadowMap::new(&tris, v.position, v.normal, res, near))
+                    Ok(ShadowMap::new(tris, v.position, v.normal, res, near))
                 })
                 .collect::<Result<_>>()?;
             sum.par_chunks_mut(POINTS_PER_TASK)
@@ -302,35 +188,5 @@ pub fn radiosity_watched(scene: &Scene, o: &RadiosityOptions, watch: &Watch) -> 
             e[k as usize] = v.map(|x| x as f32);
         }
     }
-    if o.filter {
-        let surf: Vec<Option<(f64, [f64; 3])>> = gb
-            .points
-            .par_iter()
-            .map(|p| p.map(|s| (s.dist, s.n)))
-            .collect();
-        e = DiscontinuityFilter::new(m).apply(o.size, &e, &surf);
-    }
-    let mut out = vec![0.0f32; w * h * 4];
-    for (k, px) in out.chunks_exact_mut(4).enumerate() {
-        let id = gb.ids[k];
-        let c = if id == NONE {
-            scene.background
-        } else {
-            let t = &tris[id as usize];
-            if t.shaded {
-                let a = t.color;
-                let f = 1.0 / PI as f32;
-                [
-                    a[0] * f * e[k][0],
-                    a[1] * f * e[k][1],
-                    a[2] * f * e[k][2],
-                    a[3],
-                ]
-            } else {
-                t.color
-            }
-        };
-        px.copy_from_slice(&c);
-    }
-    Ok(out)
+    plan.finish(e)
 }
