@@ -142,10 +142,12 @@ def test_ctrl_c_stops_a_dask_sweep_promptly_and_keeps_the_finished_cells(tmp_pat
     cfg.write_text('[[grid]]\nscenes = ["siemens-star"]\nmethods = ["interleaved"]\nspp = [16]\n'
                    'tiles = [4]\nseeds = "0-999"\nsize = "128x128"\n')
     out = tmp_path / "out"
-    # a session of its own: the signal goes to the whole process group, as a terminal's Ctrl-C does
+    # a session of its own: the signal goes to the whole process group, as a terminal's Ctrl-C does;
+    # SIGINT at its default even when this run inherited it ignored (a shell's background job)
     p = subprocess.Popen([sys.executable, "-m", "gridweave", "sweep", str(cfg), "--out", str(out), "--workers",
                           "2", "--no-plots"], start_new_session=True, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                         stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
         while not (out / sweep.RESULTS).exists() and p.poll() is None and time.monotonic() < deadline:
