@@ -281,6 +281,15 @@ def _serial(cells: list[Cell]) -> Iterator[dict[str, Any]]:
         yield run_cell(c)
 
 
+class _SyncCancelNoise(logging.Filter):
+    """Drops the error that distributed's ``sync`` logs (through tornado) when a Ctrl-C arrives
+    before the call it waits for has started: its cancel callback then finds no future to cancel
+    (a ``NameError``, harmless: there is nothing to cancel)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "sync.<locals>.cancel" not in record.getMessage()
+
+
 @contextlib.contextmanager
 def _silenced(name: str) -> Iterator[None]:
     """Mute the logger ``name`` (and its children) for the duration of the block."""
@@ -298,7 +307,17 @@ def dask_setup(worker: Any) -> None:
     ignore SIGINT there. A Ctrl-C on the terminal reaches the whole process group; the command
     alone handles it (keeps the finished cells, closes the cluster, exits 130), instead of every
     worker printing its own traceback. Dask's warnings in the workers (the tasks a closing
-    cluster cancels) are muted too: a failed cell comes back to the command as its exception."""
+    cluster cancels) are muted too: a failed cell comes back to the command as its exception.
+
+    Examples
+    --------
+    >>> import logging, signal
+    >>> before = signal.getsignal(signal.SIGINT), logging.getLogger("distributed").level
+    >>> dask_setup(None)
+    >>> signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    True
+    >>> _ = signal.signal(signal.SIGINT, before[0]); logging.getLogger("distributed").setLevel(before[1])
+    """
     logging.getLogger("distributed").setLevel(logging.ERROR)
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -315,7 +334,10 @@ def _dask(cells: list[Cell], scheduler: str | None, workers: int) -> Iterator[di
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                                preload=["gridweave.sweep"])
         client = Client(cluster)
-    quiet = contextlib.nullcontext()
+    quiet: contextlib.AbstractContextManager[None] = contextlib.nullcontext()
+    noise = _SyncCancelNoise()
+    tornado_log = logging.getLogger("tornado.application")
+    tornado_log.addFilter(noise)
     try:
         futures = [client.submit(run_cell, c, key="cell-" + hashlib.sha1(c.key.encode()).hexdigest(), pure=False)
                    for c in cells]
@@ -332,6 +354,7 @@ def _dask(cells: list[Cell], scheduler: str | None, workers: int) -> Iterator[di
             client.close()
             if cluster is not None:
                 cluster.close()
+        tornado_log.removeFilter(noise)
 
 
 def run(config: dict[str, Any], out: str | os.PathLike[str], *, scheduler: str | None = None, workers: int = 2,
