@@ -47,8 +47,8 @@ const MAX_SHIFT: f64 = 2.0;
 const SHIFT_POINTS: u64 = 256;
 /// Moves per pixel of the tile, at most.
 const MOVES_PER_PIXEL: usize = 2048;
-/// Budget of sample-against-edge tests of one search, per sample and at most (about 1 s on
-/// one core): it sets the number of moves. Small sets (the pool of per-pixel patterns of
+/// Budget of sample-against-edge tests of one search, per sample and at most (a second or
+/// a few on one core): it sets the number of moves. Small sets (the pool of per-pixel patterns of
 /// independent sampling, accumulation) get a short search.
 const WORK_BUDGET: (f64, f64) = (4e6, 2.4e8);
 /// Moves between two checks of the watch.
