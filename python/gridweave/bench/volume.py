@@ -3,9 +3,14 @@
 1. Time against P for plain and interleaved slicing at 512 x 512 of the volume given, else CThead
    from :data:`gridweave.bench.DATA`, else the synthetic phantom when that is absent, and the
    interleaving overhead in equivalent planes: (t_interleaved(P) - t_plain(P)) / (seconds per
-   plane), seconds per plane from a least-squares line through the plain timings.
-2. Against VTK's vtkFixedPointVolumeRayCastMapper (pip ``vtk``, a benchmark-only dependency) on
-   the same volume, image size and samples per ray (VTK's sample distance = our plane spacing).
+   plane), seconds per plane from a least-squares line through the plain timings; from the best
+   wall times and, steadier on a shared machine, from the median process CPU times.
+2. Against VTK's vtkFixedPointVolumeRayCastMapper (pip ``vtk``, a development dependency) on
+   the same volume, image size, transfer function (no shading) and samples per ray (VTK's sample
+   distance = our plane spacing), with as many threads as gridweave's (one per core), VTK and
+   gridweave alternating in every round. Each time is also given per nominal sample (W x H x P),
+   beside the floor of the machine: writing the final float32 RGBA image once at the measured
+   memory write bandwidth. The SIMD path of the kernels is in the machine record and the rows.
 3. Peak resident memory of a 512 x 512 render of a 256^3 volume, in a fresh process, against 4x
    the volume's size as float32.
 """
@@ -17,13 +22,16 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from gridweave import _native
 from gridweave import volume as gv
 from gridweave.bench import DATA, best_times
+from gridweave.bench.raster import write_bandwidth
 
 
 def _subject(volume: str | os.PathLike[str] | None) -> tuple[gv.Volume, dict[str, Any]]:
@@ -36,22 +44,48 @@ def _subject(volume: str | os.PathLike[str] | None) -> tuple[gv.Volume, dict[str
     return gv.load_volume("phantom:256"), {"view": (0.0, -1.0, 0.5), "up": None}
 
 
+def _cpu_times(cases: dict[str, Any], repeat: int) -> dict[str, tuple[float, float]]:
+    """(best wall time, median process CPU time) of each case, the cases alternating in every
+    round. CPU time (all threads) holds up better than wall time on a machine shared with
+    other work: it leaves out the time the threads wait for a core."""
+    wall: dict[str, list[float]] = {k: [] for k in cases}
+    cpu: dict[str, list[float]] = {k: [] for k in cases}
+    for _ in range(repeat):
+        for k, f in cases.items():
+            t, c = time.perf_counter(), time.process_time()
+            f()
+            cpu[k].append(time.process_time() - c)
+            wall[k].append(time.perf_counter() - t)
+    return {k: (min(wall[k]), float(np.median(cpu[k]))) for k in cases}
+
+
 def planes_bench(vol: gv.Volume, cam: dict[str, Any], quick: bool) -> dict[str, Any]:
-    """Time against P, plain and interleaved, and the overhead in equivalent planes."""
+    """Time against P, plain and interleaved, and the overhead in equivalent planes (from the
+    best wall times and from the median CPU times)."""
     size = (256, 256) if quick else (512, 512)
     ps = (15, 30, 60) if quick else (30, 60, 120, 240)
-    repeat = 3 if quick else 7
+    repeat = 3 if quick else 15
     rows = []
     for p in ps:
-        b = best_times({m: (lambda p=p, m=m: gv.render_volume(vol, planes=p, method=m, tile=2, size=size, **cam))
+        b = _cpu_times({m: (lambda p=p, m=m: gv.render_volume(vol, planes=p, method=m, tile=2, size=size, **cam))
                         for m in ("slices", "interleaved")}, repeat)
-        rows.append({"planes": p, "plain_s": b["slices"].seconds, "interleaved_s": b["interleaved"].seconds})
-    slope, intercept = np.polyfit([r["planes"] for r in rows], [r["plain_s"] for r in rows], 1)
-    for r in rows:
-        r["overhead_planes"] = float((r["interleaved_s"] - r["plain_s"]) / slope)
-    return {"volume": vol.name, "size": list(size), "seconds_per_plane": float(slope),
-            "fixed_seconds": float(intercept), "rows": rows,
-            "mean_overhead_planes": float(np.mean([r["overhead_planes"] for r in rows]))}
+        rows.append({"planes": p, "plain_s": b["slices"][0], "interleaved_s": b["interleaved"][0],
+                     "plain_cpu_s": b["slices"][1], "interleaved_cpu_s": b["interleaved"][1]})
+    res: dict[str, Any] = {"volume": vol.name, "size": list(size), "rows": rows}
+    for kind, suffix in (("wall", "_s"), ("cpu", "_cpu_s")):
+        slope, intercept = np.polyfit([r["planes"] for r in rows], [r["plain" + suffix] for r in rows], 1)
+        key = "overhead_planes" if kind == "wall" else "overhead_planes_cpu"
+        for r in rows:
+            r[key] = float((r["interleaved" + suffix] - r["plain" + suffix]) / slope)
+        res["seconds_per_plane" if kind == "wall" else "cpu_seconds_per_plane"] = float(slope)
+        res["fixed_seconds" if kind == "wall" else "fixed_cpu_seconds"] = float(intercept)
+        res["mean_" + key] = float(np.mean([r[key] for r in rows]))
+    return res
+
+
+def _threads() -> int:
+    """The threads gridweave renders with: rayon's default, one per core this process may use."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def _vtk_setup(vol: gv.Volume, tf: np.ndarray, cam: dict[str, Any], size: tuple[int, int],
@@ -89,6 +123,7 @@ def _vtk_setup(vol: gv.Volume, tf: np.ndarray, cam: dict[str, Any], size: tuple[
     mapper.SetSampleDistance(depth / planes)
     mapper.SetInteractiveSampleDistance(depth / planes)
     mapper.SetImageSampleDistance(1.0)
+    mapper.SetNumberOfThreads(_threads())  # vtkMultiThreader's default is the core count too
     volume = vtk.vtkVolume()
     volume.SetMapper(mapper)
     volume.SetProperty(prop)
@@ -135,8 +170,11 @@ def vtk_bench(vol: gv.Volume, cam: dict[str, Any], quick: bool) -> dict[str, Any
     size = (256, 256) if quick else (512, 512)
     repeat = 3 if quick else 7
     tf = gv.transfer_function(vol.tf)
+    bandwidth = write_bandwidth(64 << 20 if quick else 256 << 20)
+    floor = size[0] * size[1] * 16 / bandwidth  # the float32 RGBA image, written once
+    simd = _native.build_info().get("simd")
     rows = []
-    for p in ((60,) if quick else (60, 240)):
+    for p in ((60,) if quick else (60, 120, 240)):
         vtk_render, vtk_grab, vtk_close = _vtk_setup(vol, tf, cam, size, p)
         methods = ("raymarch", "slices", "interleaved")
         fs = {m: (lambda p=p, m=m: gv.render_volume(vol, planes=p, method=m, tile=2, size=size, **cam))
@@ -144,15 +182,20 @@ def vtk_bench(vol: gv.Volume, cam: dict[str, Any], quick: bool) -> dict[str, Any
         b = {k: v.seconds for k, v in best_times({"vtk": vtk_render, **fs}, repeat).items()}
         tv, vimg = b["vtk"], vtk_grab()
         vtk_close()
-        row: dict[str, Any] = {"samples_per_ray": p, "vtk_s": tv}
+        nominal = size[0] * size[1] * p
+        row: dict[str, Any] = {"samples_per_ray": p, "simd_path": simd, "threads": _threads(), "vtk_s": tv,
+                               "vtk_ns_per_sample": tv / nominal * 1e9}
         for m in methods:
             row[f"{m}_s"] = b[m]
-            row[f"vtk_over_{m}"] = tv / b[m]
+            row[f"{m}_ns_per_sample"] = b[m] / nominal * 1e9
+            row[f"{m}_over_vtk"] = b[m] / tv
+        row["floor_s"] = floor
         # VTK's 8-bit framebuffer holds the composited colours as they are (no sRGB step)
         img = gv.render_volume(vol, planes=p, method="raymarch", tile=1, size=size, **cam)
         row["image_rmse_vs_vtk"] = float(np.sqrt(np.mean((np.clip(img[..., :3], 0, 1) - vimg) ** 2)))
         rows.append(row)
-    return {"volume": vol.name, "size": list(size), "rows": rows}
+    return {"volume": vol.name, "size": list(size), "simd_path": simd, "threads": _threads(),
+            "write_bandwidth_GBps": bandwidth / 1e9, "floor_seconds": floor, "rows": rows}
 
 
 _RSS_CHILD = r"""

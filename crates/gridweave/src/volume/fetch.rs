@@ -18,7 +18,7 @@ pub(super) struct Fetch<'a> {
     hi: [f32; 3],
     /// n − 2 per axis (the largest cell).
     last: [usize; 3],
-    visible: &'a [bool],
+    visible: &'a [u32],
     bx: usize,
     by: usize,
     lut: &'a [[f32; 4]; LUT_SIZE],
@@ -50,45 +50,147 @@ impl<'a> Fetch<'a> {
         }
     }
 
-    /// [`VolumeView::cell`]: the trilinear cell of `u` (clamped into the box) and the fractions.
+    /// [`VolumeView::cell`] in every lane along axis `a`: the cell coordinates of `u`
+    /// (clamped into the box) and the fractions inside the cells.
     #[inline(always)]
-    pub(super) fn cell(&self, u: [f32; 3]) -> ([usize; 3], [f32; 3]) {
-        let mut c = [0usize; 3];
-        let mut t = [0f32; 3];
-        for a in 0..3 {
-            let f = if u[a] > 0.0 { u[a] } else { 0.0 };
-            let f = if f < self.hi[a] { f } else { self.hi[a] };
-            // SAFETY: f is finite and in [0, n − 1], so its truncation fits a u32.
-            let i = (unsafe { f.to_int_unchecked::<u32>() } as usize).min(self.last[a]);
-            c[a] = i;
-            t[a] = f - i as f32;
+    pub(super) fn cell_axis<const L: usize>(&self, a: usize, u: &[f32; L]) -> ([u32; L], [f32; L]) {
+        let (hi, last) = (self.hi[a], self.last[a] as i32);
+        let mut c = [0u32; L];
+        let mut t = [0f32; L];
+        for l in 0..L {
+            let f = if u[l] > 0.0 { u[l] } else { 0.0 };
+            let f = if f < hi { f } else { hi };
+            // SAFETY: f is finite and in [0, n − 1] with n ≤ 2^31, so its truncation fits
+            // an i32.
+            let i = unsafe { f.to_int_unchecked::<i32>() }.min(last);
+            c[l] = i as u32;
+            t[l] = f - i as f32;
         }
         (c, t)
     }
 
-    /// [`Occupancy::visible_cell`] for a cell from [`Fetch::cell`].
+    /// [`VolumeView::cell`] in every lane: the cells of `u` (clamped into the box) and the
+    /// fractions inside them.
     #[inline(always)]
-    pub(super) fn visible(&self, c: [usize; 3]) -> bool {
-        let i = ((c[2] >> 3) * self.by + (c[1] >> 3)) * self.bx + (c[0] >> 3);
-        debug_assert!(i < self.visible.len());
-        // SAFETY: c[a] ≤ n_a − 2 (see `cell`), so c[a] >> 3 < ⌈(n_a − 1)/8⌉, the block count
-        // of the axis; the occupancy has that block grid (asserted in `new`), so i < len.
-        unsafe { *self.visible.get_unchecked(i) }
+    #[allow(clippy::type_complexity)]
+    pub(super) fn cells<const L: usize>(
+        &self,
+        u: &[[f32; L]; 3],
+    ) -> ([[u32; L]; 3], [[f32; L]; 3]) {
+        // one lane loop per axis (an axis loop around them would be vectorised the wrong way)
+        let (c0, t0) = self.cell_axis(0, &u[0]);
+        let (c1, t1) = self.cell_axis(1, &u[1]);
+        let (c2, t2) = self.cell_axis(2, &u[2]);
+        ([c0, c1, c2], [t0, t1, t2])
     }
 
-    /// [`VolumeView::interpolate`] in cell `c` from [`Fetch::cell`].
+    /// [`Occupancy::visible_cell`] of cells from [`Fetch::cells`], as lane masks.
     #[inline(always)]
-    pub(super) fn interpolate(&self, c: [usize; 3], t: [f32; 3]) -> f32 {
-        // SAFETY: `cell` keeps c[a] ≤ n_a − 2 on every axis and the view holds nx·ny·nz
-        // values (asserted in `new`).
-        unsafe { super::trilinear(self.data, self.nx, self.nxy, c, t) }
+    pub(super) fn visible<const L: usize>(&self, c: &[[u32; L]; 3]) -> [u32; L] {
+        let (bx, by) = (self.bx as u32, self.by as u32);
+        let mut v = [0u32; L];
+        for l in 0..L {
+            let i = ((c[2][l] >> 3) * by + (c[1][l] >> 3)) * bx + (c[0][l] >> 3);
+            debug_assert!((i as usize) < self.visible.len());
+            // SAFETY: c[a] ≤ n_a − 2 (see `cells`), so c[a] >> 3 < ⌈(n_a − 1)/8⌉, the block
+            // count of the axis; the occupancy has that block grid (asserted in `new`), so
+            // i < len (below 2^31: the u32 arithmetic is exact and the index fits an i32).
+            v[l] = unsafe { *self.visible.get_unchecked(i as i32 as usize) };
+        }
+        v
     }
 
-    /// The LUT entry of value `v`.
+    /// Asks the cache for the voxels of the first and the last lane's cells `ahead` voxel
+    /// indices away (a few samples further on: the rays step to new voxel rows at every sample,
+    /// and gathers do not train the hardware prefetchers). Only a hint: results do not change.
     #[inline(always)]
-    pub(super) fn lut(&self, v: f32) -> [f32; 4] {
-        // lut_index is at most LUT_SIZE − 1 (a power of two): the mask changes nothing and
-        // lets the compiler drop the bounds check
-        self.lut[lut_index(v) & (LUT_SIZE - 1)]
+    pub(super) fn prefetch<const L: usize>(&self, c: &[[u32; L]; 3], ahead: &[[f32; L]; 3]) {
+        #[cfg(target_arch = "x86_64")]
+        for l in [0, L / 2, L - 1] {
+            let at = |a: usize| (c[a][l] as f32 + ahead[a][l]) as isize;
+            let (nx, nxy) = (self.nx as isize, self.nxy as isize);
+            let b = at(2) * nxy + at(1) * nx + at(0);
+            for d in [0, nx, nxy, nxy + nx] {
+                // a pointer that may lie outside the volume, never read through
+                let p = self.data.as_ptr().wrapping_offset(b + d) as *const i8;
+                // SAFETY: a prefetch is a hint that never faults and never reads into the
+                // program, whatever the address; SSE is part of every x86-64 CPU.
+                unsafe {
+                    core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(p)
+                };
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = (c, ahead);
+    }
+
+    /// [`VolumeView::interpolate`] in every lane, in cells from [`Fetch::cells`]: the same
+    /// f32 operations in the same order as [`super::trilinear`].
+    #[inline(always)]
+    pub(super) fn interpolate<const L: usize>(
+        &self,
+        c: &[[u32; L]; 3],
+        t: &[[f32; L]; 3],
+    ) -> [f32; L] {
+        let (nx, nxy) = (self.nx as u32, self.nxy as u32);
+        let mut b = [0u32; L];
+        for l in 0..L {
+            // at most nxy·nz − 1 < 2^31 (see below): exact in u32
+            b[l] = c[2][l] * nxy + c[1][l] * nx + c[0][l];
+        }
+        let at = |d: u32| -> [f32; L] {
+            let mut v = [0f32; L];
+            for l in 0..L {
+                // (through i32: below 2^31, so 32-bit gather indices do)
+                let i = (b[l] + d) as i32 as usize;
+                debug_assert!(i < self.data.len());
+                // SAFETY: `cells` keeps c[a] ≤ n_a − 2 on every axis and the view holds
+                // nx·ny·nz values (asserted in `new`), so every corner index, at most
+                // b + nxy + nx + 1, is in bounds.
+                v[l] = unsafe { *self.data.get_unchecked(i) };
+            }
+            v
+        };
+        let lerp = |p: &[f32; L], q: &[f32; L], t: &[f32; L]| -> [f32; L] {
+            let mut v = [0f32; L];
+            for l in 0..L {
+                v[l] = p[l] + t[l] * (q[l] - p[l]);
+            }
+            v
+        };
+        let [tx, ty, tz] = t;
+        let c00 = lerp(&at(0), &at(1), tx);
+        let c10 = lerp(&at(nx), &at(nx + 1), tx);
+        let c01 = lerp(&at(nxy), &at(nxy + 1), tx);
+        let c11 = lerp(&at(nxy + nx), &at(nxy + nx + 1), tx);
+        let c0 = lerp(&c00, &c10, ty);
+        let c1 = lerp(&c01, &c11, ty);
+        lerp(&c0, &c1, tz)
+    }
+
+    /// The LUT entries of the values `v`, one array per channel.
+    #[inline(always)]
+    pub(super) fn lut<const L: usize>(&self, v: &[f32; L]) -> [[f32; L]; 4] {
+        let mut i = [0i32; L];
+        for l in 0..L {
+            // lut_index is at most LUT_SIZE − 1 (a power of two): the mask changes nothing
+            // and lets the compiler drop the bounds check
+            i[l] = (lut_index(v[l]) & (LUT_SIZE - 1)) as i32;
+        }
+        // one gather per channel from the flat table (entry i's channel ch at 4i + ch)
+        #[inline(always)]
+        fn channel<const L: usize>(flat: &[f32], i: &[i32; L], ch: i32) -> [f32; L] {
+            let mut s = [0f32; L];
+            for l in 0..L {
+                debug_assert!(((4 * i[l] + ch) as usize) < flat.len());
+                // SAFETY: i[l] < LUT_SIZE, so 4·i[l] + ch < 4·LUT_SIZE = flat.len() (and
+                // fits an i32)
+                s[l] = unsafe { *flat.get_unchecked((4 * i[l] + ch) as usize) };
+            }
+            s
+        }
+        let flat = self.lut.as_flattened();
+        let channel = |ch| channel(flat, &i, ch);
+        [channel(0), channel(1), channel(2), channel(3)]
     }
 }

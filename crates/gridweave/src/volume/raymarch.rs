@@ -4,25 +4,27 @@ use super::camera::Camera;
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
+use super::lanes::{any, mask, under, Lanes, PacketFn, LANES, PREFETCH};
 use super::occupancy::{BlockRanges, Occupancy};
-use super::options::{q8, Compositing};
-use super::simd;
+use super::options::Compositing;
 use super::tf::TransferFunction;
 use super::VolumeView;
 use crate::error::{invalid, Result};
 use crate::layout::{Grid, GridRenderer};
 use crate::watch::Watch;
+use crate::wide::SimdPath;
 
 /// An equidistant ray marcher: samples Δ apart along each ray (Δ = the slicer's plane
 /// spacing for the same P), starting at the ray's entry into the box shifted by the grid's
 /// depth offset δ·Δ, composited front to back with early termination.
 pub struct RayMarcher<'a> {
-    geo: Geometry<'a>,
+    pub(super) geo: Geometry<'a>,
     lut: Vec<[f32; 4]>,
     step: f64,
     stop: f32,
     compositing: Compositing,
     occ: Occupancy,
+    path: SimdPath,
 }
 
 impl<'a> RayMarcher<'a> {
@@ -78,6 +80,7 @@ impl<'a> RayMarcher<'a> {
             stop: early_termination,
             compositing,
             occ,
+            path: SimdPath::current(),
         })
     }
     /// Distance between samples along a ray, world units.
@@ -85,68 +88,98 @@ impl<'a> RayMarcher<'a> {
         self.step
     }
 
-    /// One ray, front to back; `Q8`: 8-bit compositing (monomorphized: no mode branch in the
-    /// inner loop).
+    /// A packet of neighbouring rays (at most `L`; `None`: a ray that misses the box), front
+    /// to back, into `out`; `q8`: 8-bit compositing. Each lane takes the samples, skips and
+    /// f32 operations of one ray marched alone, in the same order; a lane stops at its last
+    /// sample or when its opacity reaches the early-termination threshold, the packet when
+    /// every lane has stopped.
     #[inline(always)]
-    pub(super) fn march<const Q8: bool>(
+    pub(super) fn march<const L: usize>(
         &self,
         f: &Fetch<'_>,
-        r: &IndexRay,
+        rays: &[Option<IndexRay>],
         offset: f64,
-    ) -> [f32; 4] {
-        let dz = self.step / r.len;
-        // samples z0 + (k + δ)·dz from the box entry, kept where they can meet visible blocks
-        let k0 = ((r.c0 - r.z0) / dz - offset).ceil().max(0.0);
-        let k1 = ((r.c1.min(r.z1) - r.z0) / dz - offset).floor();
-        if k1 < k0 {
-            return [0.0; 4];
-        }
-        let z0 = r.z0 + offset * dz;
-        let a = r.a.map(|v| v as f32);
-        let b = r.b.map(|v| v as f32);
-        let mut acc = [0.0f32; 4];
-        let du = [0, 1, 2].map(|i| b[i] * dz as f32);
-        let (mut k, k1) = (k0 as usize, k1 as usize);
-        while k <= k1 {
-            let z = (z0 + k as f64 * dz) as f32;
-            let u = [a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]];
-            let (cell, frac) = f.cell(u);
-            if !f.visible(cell) {
-                k += 1 + self.occ.steps_in_block(u, du, cell);
-                continue;
-            }
-            k += 1;
-            let v = f.interpolate(cell, frac);
-            let s = f.lut(v);
-            let t = 1.0 - acc[3];
-            for c in 0..4 {
-                acc[c] += t * s[c];
-            }
-            if Q8 {
-                acc = acc.map(q8);
-            }
-            if acc[3] >= self.stop {
-                break;
+        q8: bool,
+        out: &mut [[f32; 4]],
+    ) {
+        debug_assert!(rays.len() <= L && out.len() == rays.len());
+        let mut p = Lanes::<L>::default();
+        for (l, r) in rays.iter().enumerate().take(L) {
+            let Some(r) = r else { continue };
+            let dz = self.step / r.len;
+            // samples z0 + (k + δ)·dz from the box entry, kept where they can meet visible blocks
+            let k0 = ((r.c0 - r.z0) / dz - offset).ceil().max(0.0);
+            let k1 = ((r.c1.min(r.z1) - r.z0) / dz - offset).floor();
+            if k1 >= k0 {
+                p.start(l, r, k0, k1, r.z0 + offset * dz, dz, dz as f32);
             }
         }
-        acc
+        let mut acc = [[0.0f32; L]; 4];
+        while p.any() {
+            let (u, c, t) = p.sample(f);
+            f.prefetch(&c, &p.ahead(PREFETCH));
+            let vis = f.visible(&c);
+            let mut live = [0u32; L];
+            for l in 0..L {
+                live[l] = p.active[l] & vis[l];
+            }
+            // a packet whose lanes all cross empty blocks only skips
+            if any(&live) {
+                let v = f.interpolate(&c, &t);
+                let s = f.lut(&v);
+                let mut t = [0f32; L];
+                for l in 0..L {
+                    t[l] = 1.0 - acc[3][l];
+                }
+                let [a0, a1, a2, a3] = &mut acc;
+                under(&live, &t, &s[0], q8, a0);
+                under(&live, &t, &s[1], q8, a1);
+                under(&live, &t, &s[2], q8, a2);
+                under(&live, &t, &s[3], q8, a3);
+            }
+            p.advance(&u, &c, &vis, 1.0);
+            for l in 0..L {
+                p.active[l] &= mask(acc[3][l] < self.stop);
+            }
+        }
+        for (l, o) in out.iter_mut().enumerate().take(L) {
+            *o = [acc[0][l], acc[1][l], acc[2][l], acc[3][l]];
+        }
     }
 
-    /// Runs `render` with the ray function of this marcher's compositing.
-    fn dispatch<T>(
-        &self,
-        render: impl FnOnce(&(dyn Fn(&IndexRay, f64) -> [f32; 4] + Sync)) -> T,
-    ) -> T {
-        let f = Fetch::new(&self.geo.vol, &self.occ, &self.lut);
+    /// The per-sample reads of this marcher.
+    pub(super) fn fetch(&self) -> Fetch<'_> {
+        Fetch::new(&self.geo.vol, &self.occ, &self.lut)
+    }
+
+    /// Runs `render` with the packet function of this marcher's compositing and SIMD path.
+    fn dispatch<T>(&self, render: impl FnOnce(&PacketFn<'_>) -> T) -> T {
+        let f = self.fetch();
         let q8 = self.compositing == Compositing::Bits8;
-        match (q8, simd::avx2()) {
-            // SAFETY: the CPU has AVX2 (checked by `simd::avx2`).
-            (true, true) => render(&|r, o| unsafe { simd::march_avx2::<true>(self, &f, r, o) }),
-            // SAFETY: as above.
-            (false, true) => render(&|r, o| unsafe { simd::march_avx2::<false>(self, &f, r, o) }),
-            (true, false) => render(&|r, o| self.march::<true>(&f, r, o)),
-            (false, false) => render(&|r, o| self.march::<false>(&f, r, o)),
-        }
+        let path = self.path;
+        render(&|rays, o, out| {
+            crate::wide_dispatch!(
+                path,
+                (
+                    m: &RayMarcher<'_> = self,
+                    f: &Fetch<'_> = &f,
+                    rays: &[Option<IndexRay>] = rays,
+                    o: f64 = o,
+                    q8: bool = q8,
+                    out: &mut [[f32; 4]] = out,
+                ) -> () {
+                    m.march::<LANES>(f, rays, o, q8, out)
+                }
+            )
+        })
+    }
+
+    /// The same renderer on another SIMD path (which must be available on this CPU; tests
+    /// compare the paths).
+    #[cfg(test)]
+    pub(crate) fn with_path(mut self, path: SimdPath) -> Self {
+        self.path = path;
+        self
     }
 }
 

@@ -3,21 +3,22 @@ use super::camera::{Camera, Projection};
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
+use super::lanes::{any, over, scale, Lanes, PacketFn, LANES, PREFETCH};
 use super::occupancy::{BlockRanges, Occupancy};
-use super::options::{q8, Compositing};
-use super::simd;
+use super::options::Compositing;
 use super::tf::TransferFunction;
 use super::VolumeView;
 use crate::error::Result;
 use crate::layout::{Grid, GridRenderer};
 use crate::watch::Watch;
+use crate::wide::SimdPath;
 
 /// Texture-based slicing (Cabral et al. 1994): P planes perpendicular to the view axis,
 /// spaced evenly over the box's depth, each a regular pixel grid sampled with trilinear
 /// interpolation, composited back to front. A grid's depth offset δ (its first extra
 /// dimension, in [0, 1)) shifts its planes to depths near + (k + δ)·Δ.
 pub struct Slicer<'a> {
-    geo: Geometry<'a>,
+    pub(super) geo: Geometry<'a>,
     /// Premultiplied LUT for the orthographic sample distance.
     lut: Vec<[f32; 4]>,
     /// (r, g, b, σ) LUT for perspective rays.
@@ -25,6 +26,7 @@ pub struct Slicer<'a> {
     reference: f64,
     compositing: Compositing,
     occ: Occupancy,
+    path: SimdPath,
 }
 
 impl<'a> Slicer<'a> {
@@ -76,6 +78,7 @@ impl<'a> Slicer<'a> {
             reference,
             compositing,
             occ,
+            path: SimdPath::current(),
         })
     }
     /// Depth between planes, world units.
@@ -83,7 +86,8 @@ impl<'a> Slicer<'a> {
         self.geo.delta
     }
 
-    fn fetch(&self) -> Fetch<'_> {
+    /// The per-sample reads of this slicer.
+    pub(super) fn fetch(&self) -> Fetch<'_> {
         let lut = if self.lut.is_empty() {
             &self.ext
         } else {
@@ -92,88 +96,109 @@ impl<'a> Slicer<'a> {
         Fetch::new(&self.geo.vol, &self.occ, lut)
     }
 
-    /// One ray, back to front; `Q8`: 8-bit compositing, `PERSP`: perspective (per-ray opacity
-    /// from the extinction LUT). Monomorphized so the inner loop has no mode branches.
+    /// A packet of neighbouring rays (at most `L`; `None`: a ray that misses the box), back
+    /// to front, into `out`; `q8`: 8-bit compositing, `persp`: perspective (per-ray opacity
+    /// from the extinction LUT). Each lane takes the planes, skips and f32 operations of one
+    /// ray composited alone, in the same order.
     #[inline(always)]
-    pub(super) fn composite<const Q8: bool, const PERSP: bool>(
+    pub(super) fn composite<const L: usize>(
         &self,
         f: &Fetch<'_>,
-        r: &IndexRay,
+        rays: &[Option<IndexRay>],
         offset: f64,
-    ) -> [f32; 4] {
+        q8: bool,
+        persp: bool,
+        out: &mut [[f32; 4]],
+    ) {
         let g = &self.geo;
         let d = g.delta;
-        // planes k with near + (k + δ)Δ in [z0, z1]
-        let k_lo = ((r.c0 - g.near) / d - offset).ceil().max(0.0);
-        let k_hi = ((r.c1 - g.near) / d - offset)
-            .floor()
-            .min(g.planes as f64 - 1.0);
-        if k_hi < k_lo {
-            return [0.0; 4];
-        }
-        let (k_lo, k_hi) = (k_lo as usize, k_hi as usize);
-        let z_base = g.near + offset * d;
-        let a = r.a.map(|v| v as f32);
-        let b = r.b.map(|v| v as f32);
-        let mut acc = [0.0f32; 4];
-        let ratio = (d * r.len / self.reference) as f32;
-        // one step back to front, in voxel-index units
-        let du = [0, 1, 2].map(|i| -b[i] * d as f32);
-        let mut k = k_hi as isize;
-        while k >= k_lo as isize {
-            let z = (z_base + k as f64 * d) as f32;
-            let u = [a[0] + z * b[0], a[1] + z * b[1], a[2] + z * b[2]];
-            let (cell, frac) = f.cell(u);
-            if !f.visible(cell) {
-                // opacity 0 (and colour 0) here and over the rest of the block: the composite
-                // would not change
-                k -= 1 + self.occ.steps_in_block(u, du, cell) as isize;
-                continue;
-            }
-            k -= 1;
-            let v = f.interpolate(cell, frac);
-            let s = if PERSP {
-                let e = f.lut(v);
-                let al = 1.0 - (-e[3] * ratio).exp();
-                [e[0] * al, e[1] * al, e[2] * al, al]
-            } else {
-                f.lut(v)
-            };
-            let t = 1.0 - s[3];
-            for c in 0..4 {
-                acc[c] = s[c] + t * acc[c];
-            }
-            if Q8 {
-                acc = acc.map(q8);
+        debug_assert!(rays.len() <= L && out.len() == rays.len());
+        let mut p = Lanes::<L>::default();
+        let mut ratio = [0f32; L];
+        for (l, r) in rays.iter().enumerate().take(L) {
+            let Some(r) = r else { continue };
+            // planes k with near + (k + δ)Δ in [z0, z1]
+            let k_lo = ((r.c0 - g.near) / d - offset).ceil().max(0.0);
+            let k_hi = ((r.c1 - g.near) / d - offset)
+                .floor()
+                .min(g.planes as f64 - 1.0);
+            if k_hi >= k_lo {
+                // one step back to front, in voxel-index units
+                p.start(l, r, k_hi, k_lo, g.near + offset * d, d, -(d as f32));
+                ratio[l] = (d * r.len / self.reference) as f32;
             }
         }
-        acc
+        let mut acc = [[0.0f32; L]; 4];
+        while p.any() {
+            let (u, c, t) = p.sample(f);
+            f.prefetch(&c, &p.ahead(PREFETCH));
+            let vis = f.visible(&c);
+            let mut live = [0u32; L];
+            for l in 0..L {
+                live[l] = p.active[l] & vis[l];
+            }
+            // a packet whose lanes all cross empty blocks only skips
+            if any(&live) {
+                let v = f.interpolate(&c, &t);
+                let mut s = f.lut(&v);
+                if persp {
+                    let mut al = [0f32; L];
+                    for l in 0..L {
+                        al[l] = 1.0 - (-s[3][l] * ratio[l]).exp();
+                    }
+                    let [r, g, b, a] = &mut s;
+                    scale(r, &al);
+                    scale(g, &al);
+                    scale(b, &al);
+                    *a = al;
+                }
+                let mut t = [0f32; L];
+                for l in 0..L {
+                    t[l] = 1.0 - s[3][l];
+                }
+                let [a0, a1, a2, a3] = &mut acc;
+                over(&live, &t, &s[0], q8, a0);
+                over(&live, &t, &s[1], q8, a1);
+                over(&live, &t, &s[2], q8, a2);
+                over(&live, &t, &s[3], q8, a3);
+            }
+            p.advance(&u, &c, &vis, -1.0);
+        }
+        for (l, o) in out.iter_mut().enumerate().take(L) {
+            *o = [acc[0][l], acc[1][l], acc[2][l], acc[3][l]];
+        }
     }
 
-    /// Runs `render` with the ray function of this slicer's modes.
-    fn dispatch<T>(
-        &self,
-        render: impl FnOnce(&(dyn Fn(&IndexRay, f64) -> [f32; 4] + Sync)) -> T,
-    ) -> T {
+    /// Runs `render` with the packet function of this slicer's modes and SIMD path.
+    fn dispatch<T>(&self, render: impl FnOnce(&PacketFn<'_>) -> T) -> T {
         let f = self.fetch();
         let q8 = self.compositing == Compositing::Bits8;
-        let wide = simd::avx2();
-        macro_rules! go {
-            ($q:literal, $p:literal) => {
-                if wide {
-                    // SAFETY: the CPU has AVX2 (checked by `simd::avx2`).
-                    render(&|r, o| unsafe { simd::slice_avx2::<$q, $p>(self, &f, r, o) })
-                } else {
-                    render(&|r, o| self.composite::<$q, $p>(&f, r, o))
+        let persp = self.lut.is_empty();
+        let path = self.path;
+        render(&|rays, o, out| {
+            crate::wide_dispatch!(
+                path,
+                (
+                    s: &Slicer<'_> = self,
+                    f: &Fetch<'_> = &f,
+                    rays: &[Option<IndexRay>] = rays,
+                    o: f64 = o,
+                    q8: bool = q8,
+                    persp: bool = persp,
+                    out: &mut [[f32; 4]] = out,
+                ) -> () {
+                    s.composite::<LANES>(f, rays, o, q8, persp, out)
                 }
-            };
-        }
-        match (q8, self.lut.is_empty()) {
-            (false, false) => go!(false, false),
-            (true, false) => go!(true, false),
-            (false, true) => go!(false, true),
-            (true, true) => go!(true, true),
-        }
+            )
+        })
+    }
+
+    /// The same renderer on another SIMD path (which must be available on this CPU; tests
+    /// compare the paths).
+    #[cfg(test)]
+    pub(crate) fn with_path(mut self, path: SimdPath) -> Self {
+        self.path = path;
+        self
     }
 }
 

@@ -1,0 +1,229 @@
+//! Packets of neighbouring rays: the per-lane state of the ray loops, which step each lane
+//! through the samples (and the skips over empty blocks) of its own ray, so that L rays cost
+//! one pass of L-lane operations per sample. Masks are u32 lanes (all ones or zero), so the
+//! lane loops compile to plain vector compares, ands and blends.
+use super::fetch::Fetch;
+use super::geometry::IndexRay;
+use super::occupancy::Occupancy;
+use super::options::q8 as q8_round;
+
+/// Rays per packet: sixteen f32 lanes fill one AVX-512 register (two AVX2 ones).
+pub(super) const LANES: usize = 16;
+
+/// How many samples ahead the packets prefetch voxels.
+pub(super) const PREFETCH: f32 = 6.0;
+
+/// A renderer's packet function: colours of up to [`LANES`] rays (`None`: misses the box)
+/// with one depth offset.
+pub(super) type PacketFn<'a> = dyn Fn(&[Option<IndexRay>], f64, &mut [[f32; 4]]) + Sync + 'a;
+
+/// The state of a packet's lanes: lane l takes its samples k = first, first ± 1, … up to
+/// `end`, at depth z0 + k·dz along index(z) = a + z·b, each in f64 then rounded to f32 as a
+/// ray alone does.
+pub(super) struct Lanes<const L: usize> {
+    /// Lanes that still have samples to take (mask).
+    pub(super) active: [u32; L],
+    k: [f64; L],
+    end: [f64; L],
+    z0: [f64; L],
+    dz: [f64; L],
+    a: [[f32; L]; 3],
+    b: [[f32; L]; 3],
+    /// One step in voxel-index units (the direction the samples are taken in).
+    du: [[f32; L]; 3],
+}
+
+impl<const L: usize> Default for Lanes<L> {
+    fn default() -> Self {
+        Lanes {
+            active: [0; L],
+            k: [0.0; L],
+            end: [0.0; L],
+            z0: [0.0; L],
+            dz: [0.0; L],
+            a: [[0.0; L]; 3],
+            b: [[0.0; L]; 3],
+            du: [[0.0; L]; 3],
+        }
+    }
+}
+
+/// The mask of a condition.
+#[inline(always)]
+pub(super) fn mask(c: bool) -> u32 {
+    if c {
+        u32::MAX
+    } else {
+        0
+    }
+}
+
+/// Whether any lane of `m` is set.
+#[inline(always)]
+pub(super) fn any<const L: usize>(m: &[u32; L]) -> bool {
+    m.iter().fold(0, |a, &b| a | b) != 0
+}
+
+/// Lane-wise `if m { new } else { old }` into `old` (bitwise, so values pass unchanged).
+#[inline(always)]
+fn select<const L: usize>(m: &[u32; L], new: &[f32; L], old: &mut [f32; L]) {
+    for l in 0..L {
+        old[l] = f32::from_bits((new[l].to_bits() & m[l]) | (old[l].to_bits() & !m[l]));
+    }
+}
+
+/// One channel of front-to-back compositing in the `live` lanes: acc + t·s with t the
+/// transparency left, rounded to 8 bits when `q8`.
+#[inline(always)]
+pub(super) fn under<const L: usize>(
+    live: &[u32; L],
+    t: &[f32; L],
+    s: &[f32; L],
+    q8: bool,
+    acc: &mut [f32; L],
+) {
+    let mut n = [0f32; L];
+    for l in 0..L {
+        n[l] = acc[l] + t[l] * s[l];
+    }
+    if q8 {
+        for v in &mut n {
+            *v = q8_round(*v);
+        }
+    }
+    select(live, &n, acc);
+}
+
+/// One channel of back-to-front compositing in the `live` lanes: s + t·acc with t the
+/// sample's transparency, rounded to 8 bits when `q8`.
+#[inline(always)]
+pub(super) fn over<const L: usize>(
+    live: &[u32; L],
+    t: &[f32; L],
+    s: &[f32; L],
+    q8: bool,
+    acc: &mut [f32; L],
+) {
+    let mut n = [0f32; L];
+    for l in 0..L {
+        n[l] = s[l] + t[l] * acc[l];
+    }
+    if q8 {
+        for v in &mut n {
+            *v = q8_round(*v);
+        }
+    }
+    select(live, &n, acc);
+}
+
+/// Lane-wise `ch · by`.
+#[inline(always)]
+pub(super) fn scale<const L: usize>(ch: &mut [f32; L], by: &[f32; L]) {
+    for l in 0..L {
+        ch[l] *= by[l];
+    }
+}
+
+impl<const L: usize> Lanes<L> {
+    /// Starts lane `l` on ray `r`: samples `first` to `end` (whole numbers) at depths
+    /// z0 + k·dz, one step being `step` depth units (negative: back to front).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn start(
+        &mut self,
+        l: usize,
+        r: &IndexRay,
+        first: f64,
+        end: f64,
+        z0: f64,
+        dz: f64,
+        step: f32,
+    ) {
+        self.active[l] = u32::MAX;
+        self.k[l] = first;
+        self.end[l] = end;
+        self.z0[l] = z0;
+        self.dz[l] = dz;
+        for i in 0..3 {
+            self.a[i][l] = r.a[i] as f32;
+            self.b[i][l] = r.b[i] as f32;
+            self.du[i][l] = self.b[i][l] * step;
+        }
+    }
+
+    /// `n` steps in voxel-index units, per lane (what to prefetch).
+    #[inline(always)]
+    pub(super) fn ahead(&self, n: f32) -> [[f32; L]; 3] {
+        let axis = |i: usize| -> [f32; L] {
+            let mut v = [0f32; L];
+            for l in 0..L {
+                v[l] = self.du[i][l] * n;
+            }
+            v
+        };
+        [axis(0), axis(1), axis(2)]
+    }
+
+    /// Whether any lane has samples left.
+    #[inline(always)]
+    pub(super) fn any(&self) -> bool {
+        any(&self.active)
+    }
+
+    /// The current sample of every lane: its voxel-index position, cell and fractions.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    pub(super) fn sample(&self, f: &Fetch<'_>) -> ([[f32; L]; 3], [[u32; L]; 3], [[f32; L]; 3]) {
+        let mut z = [0f32; L];
+        for l in 0..L {
+            z[l] = (self.z0[l] + self.k[l] * self.dz[l]) as f32;
+        }
+        // one lane loop per axis (an axis loop around them would be vectorised the wrong way)
+        let axis = |i: usize| -> [f32; L] {
+            let mut u = [0f32; L];
+            for l in 0..L {
+                u[l] = self.a[i][l] + z[l] * self.b[i][l];
+            }
+            u
+        };
+        let u = [axis(0), axis(1), axis(2)];
+        let (c, t) = f.cells(&u);
+        (u, c, t)
+    }
+
+    /// Moves every lane on by one sample, or past the rest of its block where the block is
+    /// not visible (`vis` clear), in direction `dir` (1: k grows, −1: k falls), and stops
+    /// the lanes that passed their last sample.
+    #[inline(always)]
+    pub(super) fn advance(
+        &mut self,
+        u: &[[f32; L]; 3],
+        c: &[[u32; L]; 3],
+        vis: &[u32; L],
+        dir: f64,
+    ) {
+        let mut skip = [0u32; L];
+        for l in 0..L {
+            skip[l] = self.active[l] & !vis[l];
+        }
+        let steps = if any(&skip) {
+            Occupancy::steps_in_block(u, &self.du, c)
+        } else {
+            [0.0; L]
+        };
+        for l in 0..L {
+            let n = if vis[l] != 0 {
+                1.0
+            } else {
+                1.0 + steps[l] as f64
+            };
+            self.k[l] += dir * n;
+            let left = if dir > 0.0 {
+                self.k[l] <= self.end[l]
+            } else {
+                self.k[l] >= self.end[l]
+            };
+            self.active[l] &= mask(left);
+        }
+    }
+}
