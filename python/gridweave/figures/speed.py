@@ -52,7 +52,7 @@ def make(out: Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:
     ras = _headline(raster.raster_bench(quick))
     vol, cam = volume._subject(None)
     planes = volume.planes_bench(vol, cam, quick)
-    vtk = volume.vtk_bench(vol, cam, quick)
+    vtk = _vtk_headline(volume.vtk_bench(vol, cam, quick))
     res: dict[str, Any] = {"machine": cpu, "raster": ras, "planes": planes, "vtk": vtk}
     res["claims"] = _claims(res, cpu)
     _plot(out, res)
@@ -67,6 +67,19 @@ def _headline(r: dict[str, Any]) -> dict[str, Any]:
             and isinstance(x.get("seconds"), float) and math.isfinite(x["seconds"])]
     keep = ("scene", "size", "spp", "simd_path", "triangles", "load_average_1min", "llvmpipe")
     return {**{k: r[k] for k in keep if k in r}, "rows": rows}
+
+
+# the columns of the VTK comparison the page shows (the bench's JSON has more: per-sample
+# costs, the write floor, CPU times)
+VTK_COLUMNS = ("samples_per_ray", "vtk_s", "raymarch_s", "slices_s", "interleaved_s",
+               "raymarch_over_vtk", "slices_over_vtk", "interleaved_over_vtk", "image_rmse_vs_vtk")
+
+
+def _vtk_headline(v: dict[str, Any]) -> dict[str, Any]:
+    """The VTK comparison's timings and ratios per number of samples, and its settings."""
+    if not v.get("rows"):
+        return v
+    return {**v, "rows": [{k: row[k] for k in VTK_COLUMNS if k in row} for row in v["rows"]]}
 
 
 def _row(r: dict[str, Any], what: str) -> int:
