@@ -313,22 +313,9 @@ fn gpu_radiosity<'py>(
     clamp: f64,
     shadow_res: Option<i64>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    use gridweave::lights::{RadiosityMethod, RadiosityOptions};
-    let o = RadiosityOptions {
-        vpls: crate::count("the number of VPLs", vpls, 1)?,
-        tile: crate::count("the tile", tile, 1)?,
-        method: method.parse::<RadiosityMethod>().map_err(to_py)?,
-        filter,
-        size: [
-            crate::count("width", size.0, 1)?,
-            crate::count("height", size.1, 1)?,
-        ],
-        seed,
-        clamp,
-        shadow_res: shadow_res
-            .map(|r| crate::count("the shadow-map side", r, 1))
-            .transpose()?,
-    };
+    let o = crate::lights::radiosity_options(
+        vpls, tile, method, filter, size, seed, clamp, shadow_res,
+    )?;
     let ctx = context().map_err(gpu_err)?;
     let s = scene.inner.clone();
     let img = py

@@ -39,6 +39,33 @@ fn polygon_irradiance(
     Ok(lights::polygon_irradiance(&l, p, n))
 }
 
+/// The radiosity arguments of the Python API, checked, as the core takes them (the CPU and the
+/// GPU entry points share them).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn radiosity_options(
+    vpls: i64,
+    tile: i64,
+    method: &str,
+    filter: bool,
+    size: (i64, i64),
+    seed: u64,
+    clamp: f64,
+    shadow_res: Option<i64>,
+) -> PyResult<RadiosityOptions> {
+    Ok(RadiosityOptions {
+        vpls: count("the number of VPLs", vpls, 1)?,
+        tile: count("the tile", tile, 1)?,
+        method: method.parse::<RadiosityMethod>().map_err(to_py)?,
+        filter,
+        size: [count("width", size.0, 1)?, count("height", size.1, 1)?],
+        seed,
+        clamp,
+        shadow_res: shadow_res
+            .map(|r| count("the shadow-map side", r, 1))
+            .transpose()?,
+    })
+}
+
 #[pyfunction]
 #[pyo3(signature = (scene, vpls, tile, method, filter, size, seed, clamp, shadow_res=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
@@ -55,18 +82,7 @@ fn radiosity_image<'py>(
     shadow_res: Option<i64>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    let o = RadiosityOptions {
-        vpls: count("the number of VPLs", vpls, 1)?,
-        tile: count("the tile", tile, 1)?,
-        method: method.parse::<RadiosityMethod>().map_err(to_py)?,
-        filter,
-        size: [count("width", size.0, 1)?, count("height", size.1, 1)?],
-        seed,
-        clamp,
-        shadow_res: shadow_res
-            .map(|r| count("the shadow-map side", r, 1))
-            .transpose()?,
-    };
+    let o = radiosity_options(vpls, tile, method, filter, size, seed, clamp, shadow_res)?;
     let s = scene.inner.clone();
     let img = watched(py, progress.as_ref(), |w| {
         lights::radiosity_watched(&s, &o, w)
