@@ -12,7 +12,7 @@
 //! results then differ by a few ulp (tested to 1e-5 relative, see the tests).
 use crate::context::GpuContext;
 use gridweave::interleave::{first_row, support_columns, support_rows};
-use gridweave::{Error, Filter, Grid, Result};
+use gridweave::{Error, Filter, Grid, Layout, Result};
 
 /// An axis table: `extent + 1` prefix offsets, then (index, factor bits) pairs.
 pub(crate) fn axis_table(
@@ -679,4 +679,65 @@ pub fn interleave(
         il.add_grids(grids)?;
         il.finish()
     })
+}
+
+/// A renderer that draws batches of a layout's grids into texture-array layers (grid k of a
+/// batch into layer k): the triangle and the lit renderers. Both render a layout and a single
+/// grid the same way, by [`render_layout`] and [`render_one_grid`].
+pub(crate) trait LayerRenderer {
+    /// The device the layers live on.
+    fn ctx(&self) -> &GpuContext;
+    /// The image size the renderer was made for.
+    fn size(&self) -> [usize; 2];
+    /// Grids per batch (bounded by the layers' memory and the adapter's layer limit).
+    fn batch(&self, grids: &[Grid]) -> usize;
+    /// Renders `grids` into the layers of one texture array.
+    fn render_layers(&self, grids: &[&Grid]) -> Result<GridLayers>;
+}
+
+/// Renders a whole tiled layout: batches of grids into layers, interleaved by the compute pass
+/// without leaving the GPU. Returns the H × W × 4 image.
+pub(crate) fn render_layout<R: LayerRenderer>(
+    r: &R,
+    layout: &Layout,
+    filter: Filter,
+) -> Result<Vec<f32>> {
+    if layout.is_per_pixel() {
+        return Err(Error::InvalidArgument(
+            "the independent method has no regular grids to rasterize; use the CPU backend".into(),
+        ));
+    }
+    if layout.size() != r.size() {
+        return Err(Error::InvalidArgument(format!(
+            "layout size {:?} differs from the renderer's {:?}",
+            layout.size(),
+            r.size()
+        )));
+    }
+    let mut il = GpuInterleaver::new(r.ctx(), layout.size(), filter)?;
+    for batch in layout.grids().chunks(r.batch(layout.grids())) {
+        let gs: Vec<&Grid> = batch.iter().collect();
+        let layers = r.render_layers(&gs)?;
+        il.add_layers(&gs, &layers)?;
+        r.ctx().wait()?;
+    }
+    il.finish()
+}
+
+/// Renders one grid into `out` (`grid.len()` RGBA values), read back from its layer.
+pub(crate) fn render_one_grid<R: LayerRenderer>(r: &R, grid: &Grid, out: &mut [f32]) -> Result<()> {
+    if out.len() != grid.len() * 4 {
+        return Err(Error::InvalidArgument(format!(
+            "output has {} values, grid {} needs {}",
+            out.len(),
+            grid.index,
+            grid.len() * 4
+        )));
+    }
+    if grid.is_empty() {
+        return Ok(());
+    }
+    let layers = r.render_layers(&[grid])?;
+    out.copy_from_slice(&layers.read_layer(r.ctx(), 0, grid.size)?);
+    Ok(())
 }

@@ -15,7 +15,7 @@
 //! samples, the camera's triangles and rays, the near distance, the hemicube frame and the
 //! bias rule are the core's.
 use crate::context::GpuContext;
-use crate::interleave::{batch_len, GpuInterleaver, GridLayers};
+use crate::interleave::{batch_len, render_layout, render_one_grid, GridLayers, LayerRenderer};
 use crate::shadow::{
     array_view, frame, hemicube, maps_entry, uniform_array, uniform_entry, v4, Face, ShadowPass,
     FACES,
@@ -281,12 +281,6 @@ impl<'a> LitRenderer<'a> {
         hemicube_res(self.size)
     }
 
-    /// Grids per batch: bounded by the grid layers' and the shadow maps' memory and by the
-    /// adapter's layer limit.
-    fn batch(&self, grids: &[Grid]) -> usize {
-        batch_len(self.ctx, grids, 256 << 20).min(self.shadows.batch(self.ctx))
-    }
-
     /// Renders `grids`' shadow maps and then the grids themselves into the layers of one
     /// texture array (grid k into layer k).
     pub fn render_layers(&self, grids: &[&Grid]) -> Result<GridLayers> {
@@ -416,50 +410,34 @@ impl<'a> LitRenderer<'a> {
     /// Renders a whole tiled layout: batches of grids (shadow maps, then the grids) into
     /// texture-array layers, interleaved by the compute pass. Returns the H × W × 4 image.
     pub fn render_layout(&self, layout: &Layout, filter: Filter) -> Result<Vec<f32>> {
-        self.ctx.scoped("lit render", || {
-            if layout.is_per_pixel() {
-                return Err(Error::InvalidArgument(
-                    "the independent method has no regular grids to rasterize; use the CPU backend"
-                        .into(),
-                ));
-            }
-            if layout.size() != self.size {
-                return Err(Error::InvalidArgument(format!(
-                    "layout size {:?} differs from the renderer's {:?}",
-                    layout.size(),
-                    self.size
-                )));
-            }
-            let mut il = GpuInterleaver::new(self.ctx, layout.size(), filter)?;
-            for batch in layout.grids().chunks(self.batch(layout.grids())) {
-                let gs: Vec<&Grid> = batch.iter().collect();
-                let layers = self.render_layers(&gs)?;
-                il.add_layers(&gs, &layers)?;
-                self.ctx.wait()?;
-            }
-            il.finish()
-        })
+        self.ctx
+            .scoped("lit render", || render_layout(self, layout, filter))
     }
 }
 
 impl GridRenderer for LitRenderer<'_> {
     fn render_grid(&self, grid: &Grid, out: &mut [f32]) -> Result<()> {
-        if out.len() != grid.len() * 4 {
-            return Err(Error::InvalidArgument(format!(
-                "output has {} values, grid {} needs {}",
-                out.len(),
-                grid.index,
-                grid.len() * 4
-            )));
-        }
-        if grid.is_empty() {
-            return Ok(());
-        }
-        let img = self.ctx.scoped("lit render", || {
-            let layers = self.render_layers(&[grid])?;
-            layers.read_layer(self.ctx, 0, grid.size)
-        })?;
-        out.copy_from_slice(&img);
-        Ok(())
+        self.ctx
+            .scoped("lit render", || render_one_grid(self, grid, out))
+    }
+}
+
+impl LayerRenderer for LitRenderer<'_> {
+    fn ctx(&self) -> &GpuContext {
+        self.ctx
+    }
+
+    fn size(&self) -> [usize; 2] {
+        self.size
+    }
+
+    /// Bounded by the grid layers' and the shadow maps' memory and by the adapter's layer
+    /// limit.
+    fn batch(&self, grids: &[Grid]) -> usize {
+        batch_len(self.ctx, grids, 256 << 20).min(self.shadows.batch(self.ctx))
+    }
+
+    fn render_layers(&self, grids: &[&Grid]) -> Result<GridLayers> {
+        LitRenderer::render_layers(self, grids)
     }
 }

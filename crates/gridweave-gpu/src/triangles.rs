@@ -5,7 +5,7 @@
 //! The scene side is the [`TriangleScene`] trait: screen-space triangles for an image size,
 //! a time and a lens position, in draw order (the contract of the CPU rasterizer's scenes).
 use crate::context::GpuContext;
-use crate::interleave::{batch_len, GpuInterleaver, GridLayers};
+use crate::interleave::{batch_len, render_layout, render_one_grid, GridLayers, LayerRenderer};
 use gridweave::{Error, Filter, Grid, GridRenderer, Layout, Result};
 
 /// The core's screen triangle: the contract between a scene and every backend.
@@ -363,59 +363,38 @@ impl<'a> TriangleRenderer<'a> {
     /// Renders a whole tiled layout on the GPU: batches of grids into texture-array layers,
     /// interleaved by the compute pass without leaving the GPU. Returns the H × W × 4 image.
     pub fn render_layout(&self, layout: &Layout, filter: Filter) -> Result<Vec<f32>> {
-        self.ctx.scoped("triangle render", || {
-            self.render_layout_unscoped(layout, filter)
-        })
+        self.ctx
+            .scoped("triangle render", || render_layout(self, layout, filter))
+    }
+}
+
+impl LayerRenderer for TriangleRenderer<'_> {
+    fn ctx(&self) -> &GpuContext {
+        self.ctx
     }
 
-    fn render_layout_unscoped(&self, layout: &Layout, filter: Filter) -> Result<Vec<f32>> {
-        if layout.is_per_pixel() {
-            return Err(Error::InvalidArgument(
-                "the independent method has no regular grids to rasterize; use the CPU backend"
-                    .into(),
-            ));
-        }
-        if layout.size() != self.size {
-            return Err(Error::InvalidArgument(format!(
-                "layout size {:?} differs from the renderer's {:?}",
-                layout.size(),
-                self.size
-            )));
-        }
-        let mut il = GpuInterleaver::new(self.ctx, layout.size(), filter)?;
-        let mut per = batch_len(self.ctx, layout.grids(), 256 << 20);
-        if !self.scene.is_static() {
+    fn size(&self) -> [usize; 2] {
+        self.size
+    }
+
+    fn batch(&self, grids: &[Grid]) -> usize {
+        let per = batch_len(self.ctx, grids, 256 << 20);
+        if self.scene.is_static() {
+            per
+        } else {
             // every grid has its own triangles: bound the vertex data held per batch
-            per = per.min(gridweave::interleave::GRID_BATCH);
+            per.min(gridweave::interleave::GRID_BATCH)
         }
-        for batch in layout.grids().chunks(per) {
-            let gs: Vec<&Grid> = batch.iter().collect();
-            let layers = self.render_layers(&gs)?;
-            il.add_layers(&gs, &layers)?;
-            self.ctx.wait()?;
-        }
-        il.finish()
+    }
+
+    fn render_layers(&self, grids: &[&Grid]) -> Result<GridLayers> {
+        TriangleRenderer::render_layers(self, grids)
     }
 }
 
 impl GridRenderer for TriangleRenderer<'_> {
     fn render_grid(&self, grid: &Grid, out: &mut [f32]) -> Result<()> {
-        if out.len() != grid.len() * 4 {
-            return Err(Error::InvalidArgument(format!(
-                "output has {} values, grid {} needs {}",
-                out.len(),
-                grid.index,
-                grid.len() * 4
-            )));
-        }
-        if grid.is_empty() {
-            return Ok(());
-        }
-        let img = self.ctx.scoped("triangle render", || {
-            let layers = self.render_layers(&[grid])?;
-            layers.read_layer(self.ctx, 0, grid.size)
-        })?;
-        out.copy_from_slice(&img);
-        Ok(())
+        self.ctx
+            .scoped("triangle render", || render_one_grid(self, grid, out))
     }
 }
