@@ -72,6 +72,25 @@ fn select<const L: usize>(m: &[u32; L], new: &[f32; L], old: &mut [f32; L]) {
     }
 }
 
+/// `n` rounded to 8 bits when `q8`, kept in the `live` lanes of `acc`.
+#[inline(always)]
+fn store<const L: usize>(live: &[u32; L], mut n: [f32; L], q8: bool, acc: &mut [f32; L]) {
+    if q8 {
+        for v in &mut n {
+            *v = q8_round(*v);
+        }
+    }
+    select(live, &n, acc);
+}
+
+/// The RGBA of every lane of `acc` (one channel per row) into `out`.
+#[inline(always)]
+pub(super) fn write_out<const L: usize>(acc: &[[f32; L]; 4], out: &mut [[f32; 4]]) {
+    for (l, o) in out.iter_mut().enumerate().take(L) {
+        *o = [acc[0][l], acc[1][l], acc[2][l], acc[3][l]];
+    }
+}
+
 /// One channel of front-to-back compositing in the `live` lanes: acc + t·s with t the
 /// transparency left, rounded to 8 bits when `q8`.
 #[inline(always)]
@@ -86,12 +105,7 @@ pub(super) fn under<const L: usize>(
     for l in 0..L {
         n[l] = acc[l] + t[l] * s[l];
     }
-    if q8 {
-        for v in &mut n {
-            *v = q8_round(*v);
-        }
-    }
-    select(live, &n, acc);
+    store(live, n, q8, acc);
 }
 
 /// One channel of back-to-front compositing in the `live` lanes: s + t·acc with t the
@@ -108,12 +122,7 @@ pub(super) fn over<const L: usize>(
     for l in 0..L {
         n[l] = s[l] + t[l] * acc[l];
     }
-    if q8 {
-        for v in &mut n {
-            *v = q8_round(*v);
-        }
-    }
-    select(live, &n, acc);
+    store(live, n, q8, acc);
 }
 
 /// Lane-wise `ch · by`.
@@ -122,6 +131,15 @@ pub(super) fn scale<const L: usize>(ch: &mut [f32; L], by: &[f32; L]) {
     for l in 0..L {
         ch[l] *= by[l];
     }
+}
+
+/// One sample of a packet: positions, cells, fractions, block visibility, live lanes.
+pub(super) struct Step<const L: usize> {
+    pub(super) u: [[f32; L]; 3],
+    pub(super) c: [[u32; L]; 3],
+    pub(super) t: [[f32; L]; 3],
+    pub(super) vis: [u32; L],
+    pub(super) live: [u32; L],
 }
 
 impl<const L: usize> Lanes<L> {
@@ -168,6 +186,21 @@ impl<const L: usize> Lanes<L> {
     #[inline(always)]
     pub(super) fn any(&self) -> bool {
         any(&self.active)
+    }
+
+    /// The current sample of every lane as [`sample`](Self::sample), the voxels
+    /// [`PREFETCH`] samples ahead prefetched, with its block visibility and the lanes that
+    /// are active and in a visible block.
+    #[inline(always)]
+    pub(super) fn step(&self, f: &Fetch<'_>) -> Step<L> {
+        let (u, c, t) = self.sample(f);
+        f.prefetch(&c, &self.ahead(PREFETCH));
+        let vis = f.visible(&c);
+        let mut live = [0u32; L];
+        for l in 0..L {
+            live[l] = self.active[l] & vis[l];
+        }
+        Step { u, c, t, vis, live }
     }
 
     /// The current sample of every lane: its voxel-index position, cell and fractions.

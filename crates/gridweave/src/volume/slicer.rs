@@ -3,7 +3,7 @@ use super::camera::{Camera, Projection};
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRay};
-use super::lanes::{any, over, scale, Lanes, PacketFn, LANES, PREFETCH};
+use super::lanes::{any, over, scale, write_out, Lanes, PacketFn, Step, LANES};
 use super::occupancy::{BlockRanges, Occupancy};
 use super::options::Compositing;
 use super::tf::TransferFunction;
@@ -130,13 +130,7 @@ impl<'a> Slicer<'a> {
         }
         let mut acc = [[0.0f32; L]; 4];
         while p.any() {
-            let (u, c, t) = p.sample(f);
-            f.prefetch(&c, &p.ahead(PREFETCH));
-            let vis = f.visible(&c);
-            let mut live = [0u32; L];
-            for l in 0..L {
-                live[l] = p.active[l] & vis[l];
-            }
+            let Step { u, c, t, vis, live } = p.step(f);
             // a packet whose lanes all cross empty blocks only skips
             if any(&live) {
                 let v = f.interpolate(&c, &t);
@@ -164,9 +158,7 @@ impl<'a> Slicer<'a> {
             }
             p.advance(&u, &c, &vis, -1.0);
         }
-        for (l, o) in out.iter_mut().enumerate().take(L) {
-            *o = [acc[0][l], acc[1][l], acc[2][l], acc[3][l]];
-        }
+        write_out(&acc, out);
     }
 
     /// Runs `render` with the packet function of this slicer's modes and SIMD path.
