@@ -8,6 +8,7 @@
 //! largest depth, its texel, and the core's slope-scaled bias.
 use crate::context::GpuContext;
 use gridweave::lights::WorldTriangle;
+use gridweave::vec3::cross;
 use gridweave::Result;
 
 /// Depth layers of one light sample's hemicube.
@@ -32,19 +33,6 @@ pub(crate) struct Face {
     pub(crate) r: [f32; 4],
     pub(crate) d: [f32; 4],
     pub(crate) f: [f32; 4],
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[cfg(test)]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 pub(crate) fn v4(v: [f64; 3], w: f32) -> [f32; 4] {
@@ -383,6 +371,7 @@ pub(crate) fn maps_entry(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use gridweave::vec3::dot;
 
     #[test]
     fn hemicube_faces_are_orthonormal_and_cover_the_hemisphere() {

@@ -27,6 +27,7 @@ use gridweave::lights::{
     shadow_texels, soft_shadows_scene, Bvh, LitGeometry, LitGridRaster, ShadowMap,
 };
 use gridweave::raster::Scene;
+use gridweave::vec3::{cross, dot, normalize, sub};
 use gridweave::{Filter, GridRenderer, Layout, Method, PatternKind};
 use gridweave_gpu::LitRenderer;
 
@@ -36,24 +37,6 @@ fn close(a: &[f32], b: &[f32], scale: f32) -> bool {
     a.iter()
         .zip(b)
         .all(|(x, y)| (x - y).abs() <= REL * x.abs().max(y.abs()) + 1e-6 * scale)
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn unit(a: [f64; 3]) -> [f64; 3] {
-    let l = dot(a, a).sqrt();
-    a.map(|c| c / l)
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 /// True when a map's visibility (a shadow ray where it gives no answer) changes within two of
@@ -89,7 +72,7 @@ fn shadow_edge(
     } else {
         [0.0, 1.0, 0.0]
     };
-    let e1 = unit(cross(n, a));
+    let e1 = normalize(cross(n, a));
     let e2 = cross(n, e1);
     let ray = |q: [f64; 3]| !bvh.occluded(q, sub(y, q), 1e-6, 1.0 - 1e-6);
     maps.iter().any(|map| {

@@ -15,25 +15,8 @@ mod common;
 use gridweave::lights::{
     cornell_scene, radiosity, RadiosityMethod, RadiosityOptions, RadiosityPlan, ShadowMap, Vpl,
 };
+use gridweave::vec3::{cross, dot, normalize, sub};
 use std::f64::consts::PI;
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn unit(a: [f64; 3]) -> [f64; 3] {
-    let l = dot(a, a).sqrt();
-    a.map(|c| c / l)
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
 
 /// True when `map`'s visibility changes within two texel footprints of `p` (normal `n`)
 /// in its tangent plane.
@@ -47,7 +30,7 @@ fn shadow_edge(map: &ShadowMap, v: &Vpl, p: [f64; 3], n: [f64; 3]) -> bool {
     } else {
         [0.0, 1.0, 0.0]
     };
-    let e1 = unit(cross(n, a));
+    let e1 = normalize(cross(n, a));
     let e2 = cross(n, e1);
     let v0 = map.visible(p, n) != Some(false);
     [0.5 * rho, rho].iter().any(|&radius| {

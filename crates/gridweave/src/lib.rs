@@ -18,7 +18,7 @@ pub mod pattern;
 pub mod raster;
 pub mod rng;
 mod torus;
-mod vec3;
+pub mod vec3;
 pub mod volume;
 pub mod watch;
 pub mod wide;
