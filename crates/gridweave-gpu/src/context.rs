@@ -263,3 +263,46 @@ impl GpuContext {
             })
     }
 }
+
+/// `items` in one uniform buffer at the adapter's dynamic-offset alignment, bound as one `T`
+/// at binding 0 of `layout` (item k at dynamic offset k · stride); returns the bind group
+/// (which keeps the buffer alive) and the stride.
+pub(crate) fn uniform_array<T: bytemuck::Pod>(
+    ctx: &GpuContext,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    items: &[T],
+) -> (wgpu::BindGroup, u64) {
+    use wgpu::util::DeviceExt;
+    let min_align = ctx
+        .device
+        .limits()
+        .min_uniform_buffer_offset_alignment
+        .max(16) as usize;
+    let size = std::mem::size_of::<T>();
+    let stride = size.div_ceil(min_align) * min_align;
+    let mut bytes = vec![0u8; stride * items.len().max(1)];
+    for (k, it) in items.iter().enumerate() {
+        bytes[k * stride..k * stride + size].copy_from_slice(bytemuck::bytes_of(it));
+    }
+    let buf = ctx
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: &bytes,
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+    let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: &buf,
+                offset: 0,
+                size: wgpu::BufferSize::new(size as u64),
+            }),
+        }],
+    });
+    (bind, stride as u64)
+}

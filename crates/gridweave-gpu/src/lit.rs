@@ -14,11 +14,10 @@
 //! The hemicube (and its side, [`hemicube_res`]) is this backend's projection; the light
 //! samples, the camera's triangles and rays, the near distance, the hemicube frame and the
 //! bias rule are the core's.
-use crate::context::GpuContext;
+use crate::context::{uniform_array, GpuContext};
 use crate::interleave::{batch_len, render_layout, render_one_grid, GridLayers, LayerRenderer};
 use crate::shadow::{
-    array_view, frame, hemicube, maps_entry, uniform_array, uniform_entry, v4, Face, ShadowPass,
-    FACES,
+    array_view, frame, hemicube, maps_entry, uniform_entry, v4, Face, ShadowPass, FACES,
 };
 use crate::triangles::{depth_map, depth_state, GridView};
 use bytemuck::Zeroable;
@@ -314,19 +313,7 @@ impl<'a> LitRenderer<'a> {
                 layer: [(k * FACES) as u32, 0, 0, 0],
             })
             .collect();
-        let (grid_buf, grid_stride) = uniform_array(ctx, "lit grids", &lit_grids);
-        let grid_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lit grid"),
-            layout: &self.grid_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &grid_buf,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(std::mem::size_of::<LitGrid>() as u64),
-                }),
-            }],
-        });
+        let (grid_bg, grid_stride) = uniform_array(ctx, "lit grids", &self.grid_layout, &lit_grids);
         let maps_view = array_view(&maps);
         let scene_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("lit scene"),

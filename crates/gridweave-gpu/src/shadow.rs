@@ -6,7 +6,7 @@
 //! face (passes have a fixed cost on a GPU; on lavapipe it was not measurable). The
 //! lookup (`shaders/hemicube.wgsl`) follows the CPU `ShadowMap`'s rule: the face with the
 //! largest depth, its texel, and the core's slope-scaled bias.
-use crate::context::GpuContext;
+use crate::context::{uniform_array, GpuContext};
 use gridweave::lights::WorldTriangle;
 use gridweave::vec3::cross;
 use gridweave::Result;
@@ -71,35 +71,6 @@ pub(crate) fn frame(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
 /// the CPU hemicube's).
 pub(crate) fn side_rows(res: u32) -> u32 {
     res.div_ceil(2)
-}
-
-/// A uniform buffer of `items` at the adapter's dynamic-offset alignment; returns it and
-/// the stride.
-pub(crate) fn uniform_array<T: bytemuck::Pod>(
-    ctx: &GpuContext,
-    label: &str,
-    items: &[T],
-) -> (wgpu::Buffer, u64) {
-    use wgpu::util::DeviceExt;
-    let min_align = ctx
-        .device
-        .limits()
-        .min_uniform_buffer_offset_alignment
-        .max(16) as usize;
-    let size = std::mem::size_of::<T>();
-    let stride = size.div_ceil(min_align) * min_align;
-    let mut bytes = vec![0u8; stride * items.len().max(1)];
-    for (k, it) in items.iter().enumerate() {
-        bytes[k * stride..k * stride + size].copy_from_slice(bytemuck::bytes_of(it));
-    }
-    let buf = ctx
-        .device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents: &bytes,
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-    (buf, stride as u64)
 }
 
 pub(crate) fn uniform_entry(
@@ -284,19 +255,7 @@ impl ShadowPass {
                 })
             })
             .collect();
-        let (buf, stride) = uniform_array(ctx, "shadow faces", &uniforms);
-        let bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadow face"),
-            layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &buf,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(std::mem::size_of::<ShadowFace>() as u64),
-                }),
-            }],
-        });
+        let (bg, stride) = uniform_array(ctx, "shadow faces", &self.layout, &uniforms);
         for layer in 0..layers {
             let view = maps.create_view(&wgpu::TextureViewDescriptor {
                 dimension: Some(wgpu::TextureViewDimension::D2),

@@ -4,7 +4,7 @@
 //!
 //! The scene side is the [`TriangleScene`] trait: screen-space triangles for an image size,
 //! a time and a lens position, in draw order (the contract of the CPU rasterizer's scenes).
-use crate::context::GpuContext;
+use crate::context::{uniform_array, GpuContext};
 use crate::interleave::{batch_len, render_layout, render_one_grid, GridLayers, LayerRenderer};
 use gridweave::{Error, Filter, Grid, GridRenderer, Layout, Result};
 
@@ -225,13 +225,7 @@ impl<'a> TriangleRenderer<'a> {
         let ctx = self.ctx;
         let lsize = GridLayers::size_for(grids);
         let layers = GridLayers::new(ctx, lsize, grids.len() as u32)?;
-        let min_align = ctx
-            .device
-            .limits()
-            .min_uniform_buffer_offset_alignment
-            .max(16) as usize;
-        let align = std::mem::size_of::<GridView>().div_ceil(min_align) * min_align;
-        let mut uniforms = vec![0u8; align * grids.len().max(1)];
+        let mut views = Vec::with_capacity(grids.len());
         let mut verts: Vec<Vertex> = Vec::new();
         let mut ranges = Vec::with_capacity(grids.len());
         // a static scene's triangles are the same for every grid: one copy serves them all
@@ -243,7 +237,7 @@ impl<'a> TriangleRenderer<'a> {
         } else {
             None
         };
-        for (k, g) in grids.iter().enumerate() {
+        for g in grids {
             let (range, zrange) = match &shared {
                 Some(s) => s.clone(),
                 None => {
@@ -255,9 +249,7 @@ impl<'a> TriangleRenderer<'a> {
                 }
             };
             ranges.push(range);
-            let view = GridView::of(g, zrange);
-            uniforms[k * align..k * align + std::mem::size_of::<GridView>()]
-                .copy_from_slice(bytemuck::bytes_of(&view));
+            views.push(GridView::of(g, zrange));
         }
         let vbytes = (verts.len() * std::mem::size_of::<Vertex>()) as u64;
         if vbytes > ctx.max_buffer() {
@@ -269,13 +261,6 @@ impl<'a> TriangleRenderer<'a> {
                 ctx.max_buffer()
             )));
         }
-        let ubuf = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("grid views"),
-                contents: &uniforms,
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
         let vbuf = ctx
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -287,18 +272,7 @@ impl<'a> TriangleRenderer<'a> {
                 },
                 usage: wgpu::BufferUsages::VERTEX,
             });
-        let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("grid view"),
-            layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &ubuf,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(std::mem::size_of::<GridView>() as u64),
-                }),
-            }],
-        });
+        let (bg, stride) = uniform_array(ctx, "grid views", &self.layout, &views);
         let depth = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("depth"),
             size: wgpu::Extent3d {
@@ -352,7 +326,7 @@ impl<'a> TriangleRenderer<'a> {
             }
             pass.set_pipeline(&self.pipeline);
             pass.set_viewport(0.0, 0.0, g.size[0] as f32, g.size[1] as f32, 0.0, 1.0);
-            pass.set_bind_group(0, &bg, &[(k * align) as u32]);
+            pass.set_bind_group(0, &bg, &[(k as u64 * stride) as u32]);
             pass.set_vertex_buffer(0, vbuf.slice(..));
             pass.draw(ranges[k].clone(), 0..1);
         }
