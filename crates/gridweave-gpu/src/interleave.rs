@@ -109,6 +109,76 @@ pub struct GridLayers {
     pub(crate) format: wgpu::TextureFormat,
 }
 
+/// The camera passes of a batch of grids: one depth buffer the size of the layers (cleared
+/// for every grid) and every layer cleared to the background first.
+pub(crate) struct CameraPasses {
+    depth: wgpu::TextureView,
+    clear: wgpu::Color,
+}
+
+impl CameraPasses {
+    pub(crate) fn new(ctx: &GpuContext, lsize: [u32; 2], background: [f32; 4]) -> Self {
+        let depth = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("camera depth"),
+            size: wgpu::Extent3d {
+                width: lsize[0],
+                height: lsize[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let b = background.map(f64::from);
+        CameraPasses {
+            depth: depth.create_view(&Default::default()),
+            clear: wgpu::Color {
+                r: b[0],
+                g: b[1],
+                b: b[2],
+                a: b[3],
+            },
+        }
+    }
+
+    /// A render pass into layer `k` of `layers`, its colour and depth cleared.
+    pub(crate) fn begin<'e>(
+        &self,
+        enc: &'e mut wgpu::CommandEncoder,
+        label: &str,
+        layers: &GridLayers,
+        k: usize,
+    ) -> wgpu::RenderPass<'e> {
+        let view = layers.layer_view(k);
+        enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(label),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(self.clear),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+    }
+}
+
 impl GridLayers {
     /// A 2-D view of layer `k`, to render one grid into.
     pub(crate) fn layer_view(&self, k: usize) -> wgpu::TextureView {

@@ -15,7 +15,9 @@
 //! samples, the camera's triangles and rays, the near distance, the hemicube frame and the
 //! bias rule are the core's.
 use crate::context::{uniform_array, GpuContext};
-use crate::interleave::{batch_len, render_layout, render_one_grid, GridLayers, LayerRenderer};
+use crate::interleave::{
+    batch_len, render_layout, render_one_grid, CameraPasses, GridLayers, LayerRenderer,
+};
 use crate::shadow::{
     array_view, frame, hemicube, maps_entry, uniform_entry, v4, Face, ShadowPass, FACES,
 };
@@ -333,53 +335,9 @@ impl<'a> LitRenderer<'a> {
                 },
             ],
         });
-        let depth = dev.create_texture(&wgpu::TextureDescriptor {
-            label: Some("camera depth"),
-            size: wgpu::Extent3d {
-                width: lsize[0],
-                height: lsize[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Depth32Float,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
-        let dview = depth.create_view(&Default::default());
-        let b = self.background;
-        let clear = wgpu::Color {
-            r: b[0] as f64,
-            g: b[1] as f64,
-            b: b[2] as f64,
-            a: b[3] as f64,
-        };
+        let passes = CameraPasses::new(ctx, lsize, self.background);
         for (k, g) in grids.iter().enumerate() {
-            let lview = layers.layer_view(k);
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("lit grid"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &lview,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(clear),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &dview,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = passes.begin(&mut enc, "lit grid", &layers, k);
             if g.is_empty() || self.camera_vertices == 0 {
                 continue;
             }

@@ -5,7 +5,9 @@
 //! The scene side is the [`TriangleScene`] trait: screen-space triangles for an image size,
 //! a time and a lens position, in draw order (the contract of the CPU rasterizer's scenes).
 use crate::context::{uniform_array, GpuContext};
-use crate::interleave::{batch_len, render_layout, render_one_grid, GridLayers, LayerRenderer};
+use crate::interleave::{
+    batch_len, render_layout, render_one_grid, CameraPasses, GridLayers, LayerRenderer,
+};
 use gridweave::{Error, Filter, Grid, GridRenderer, Layout, Result};
 
 /// The core's screen triangle: the contract between a scene and every backend.
@@ -273,54 +275,10 @@ impl<'a> TriangleRenderer<'a> {
                 usage: wgpu::BufferUsages::VERTEX,
             });
         let (bg, stride) = uniform_array(ctx, "grid views", &self.layout, &views);
-        let depth = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("depth"),
-            size: wgpu::Extent3d {
-                width: lsize[0],
-                height: lsize[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Depth32Float,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
-        let dview = depth.create_view(&Default::default());
-        let bgc = self.scene.background();
-        let clear = wgpu::Color {
-            r: bgc[0] as f64,
-            g: bgc[1] as f64,
-            b: bgc[2] as f64,
-            a: bgc[3] as f64,
-        };
+        let passes = CameraPasses::new(ctx, lsize, self.scene.background());
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         for (k, g) in grids.iter().enumerate() {
-            let lview = layers.layer_view(k);
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("grid"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &lview,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(clear),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &dview,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = passes.begin(&mut enc, "grid", &layers, k);
             if g.is_empty() || ranges[k].is_empty() {
                 continue;
             }
