@@ -12,6 +12,10 @@ lists. Triangle scenes::
     tiles = [2, 4, 8]            # interleaved only; the other methods have no tile
     seeds = "0-7"                # a list or an inclusive range
     size = "256x256"
+    reference_spp = 1024         # optional: samples of a rendered reference (moving, thin-lens, lit)
+
+Lit scenes (``soft-shadows``, ``cornell``, scene files with an ``"area_light"``) take the same keys:
+their basis' dimensions 2 and 3 are the light sample, and their reference is a ray-cast render.
 
 Volumes (``spp`` is the number of planes, ``patterns`` the depth offsets)::
 
@@ -60,7 +64,7 @@ KEY_COLUMNS: tuple[str, ...] = ("kind", "scene", "method", "pattern", "spp", "ti
 #: not include it; 0 for the other patterns, whose render times include their basis).
 METRICS: tuple[str, ...] = ("rmse", "visible_rmse", "neighbor_corr", "seconds", "basis_seconds")
 RESULTS = "results.parquet"
-_SCENE_KEYS = {"scenes", "methods", "patterns", "spp", "tiles", "seeds", "size", "filter"}
+_SCENE_KEYS = {"scenes", "methods", "patterns", "spp", "tiles", "seeds", "size", "filter", "reference_spp"}
 _VOLUME_KEYS = {"volumes", "methods", "patterns", "planes", "tiles", "seeds", "size", "view", "reference_planes"}
 
 
@@ -79,7 +83,7 @@ class Cell:
     height: int
     filter: str = "box"
     view: str = ""  # volumes: the view direction, "x,y,z"
-    reference: int = 0  # volumes: planes of the reference
+    reference: int = 0  # volumes: planes of the reference; scenes: samples of a rendered one (0: default)
 
     @property
     def key(self) -> str:
@@ -150,7 +154,8 @@ def expand(config: dict[str, Any]) -> list[Cell]:
             ref = _ints(g.get("reference_planes", 2048), "reference_planes")[0]
             filt = "box"
         else:
-            view_s, ref = "", 0
+            view_s = ""
+            ref = _ints(g.get("reference_spp", 0), "reference_spp")[0]
             filt = str(g.get("filter", "box"))
         for name in names:
             for m in methods:
@@ -177,15 +182,17 @@ def load_config(path: str | os.PathLike[str]) -> dict[str, Any]:
 
 
 @functools.lru_cache(maxsize=16)
-def _reference(cell_kind: str, scene: str, width: int, height: int, view: str, planes: int) -> np.ndarray:
+def _reference(cell_kind: str, scene: str, width: int, height: int, view: str, samples: int) -> np.ndarray:
+    """A cell's reference: plain slicing with ``samples`` planes for volumes; for scenes their
+    exact or rendered reference (``samples`` per pixel when rendered, 0: the default)."""
     if cell_kind == "volume":
         from gridweave.volume import render_volume
 
         v = tuple(float(x) for x in view.split(","))
-        return render_volume(scene, planes=planes, method="slices", size=(width, height), view=v)
+        return render_volume(scene, planes=samples, method="slices", size=(width, height), view=v)
     from gridweave.render import reference
 
-    return reference(scene, (width, height))
+    return reference(scene, (width, height), spp=samples or None)
 
 
 def run_cell(cell: Cell) -> dict[str, Any]:

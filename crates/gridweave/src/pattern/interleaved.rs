@@ -43,6 +43,11 @@ const EDGES: (usize, usize) = (2048, 1 << 16);
 const MOVING_DIMS: usize = 3;
 /// Largest shift of an edge along its normal over one moving dimension, in pixels.
 const MAX_SHIFT: f64 = 2.0;
+/// Share of the moving edges that move far, and their largest shift per dimension, in pixels:
+/// wide penumbrae, long motions and strong defocus, where neighbouring pixels see nearly the
+/// same integrand and their errors cancel only when their samples in those dimensions are
+/// stratified together.
+const WIDE: (f64, f64) = (0.25, 16.0);
 /// Points of the quadrature of a moving edge's exact pixel value.
 const SHIFT_POINTS: u64 = 256;
 /// Moves per pixel of the tile, at most.
@@ -200,6 +205,10 @@ struct Search {
 
 impl Search {
     fn new(n: usize, dims: usize, seed: u64, cells: [usize; 2]) -> Self {
+        Self::with_wide(n, dims, seed, cells, WIDE)
+    }
+
+    fn with_wide(n: usize, dims: usize, seed: u64, cells: [usize; 2], wide: (f64, f64)) -> Self {
         let classes = cells[0] * cells[1];
         let spp = n / classes;
         let edges = (EDGES_PER_PIXEL * classes).clamp(EDGES.0, EDGES.1);
@@ -217,7 +226,7 @@ impl Search {
             by_class: Vec::new(),
             acf: autocorrelation(),
         };
-        s.lay_edges(edges, Stream::new(seed, 0xed6e));
+        s.lay_edges(edges, wide, Stream::new(seed, 0xed6e));
         let mut idx: Vec<u32> = (0..s.crossings.len() as u32).collect();
         idx.sort_by_key(|&i| s.crossings[i as usize].class);
         s.by_class = (0..=classes)
@@ -236,7 +245,7 @@ impl Search {
     /// Random straight edges, each through a random point of one pixel class in turn (so every
     /// class is the centre of as many edges), at a random angle; in more than two dimensions
     /// each moving dimension shifts the edge with probability ½.
-    fn lay_edges(&mut self, edges: usize, mut rng: Stream) {
+    fn lay_edges(&mut self, edges: usize, wide: (f64, f64), mut rng: Stream) {
         let [cx, cy] = self.cells;
         let moving = self.dims.saturating_sub(2).min(MOVING_DIMS);
         // quadrature points of the moving dimensions: the first Sobol' points, centred
@@ -263,9 +272,14 @@ impl Search {
             let n = [theta.cos(), theta.sin()];
             let centre = [rng.next_f64(), rng.next_f64()];
             let mut shift = [0.0f64; MOVING_DIMS];
+            let reach = if moving > 0 && rng.next_f64() < wide.0 {
+                wide.1
+            } else {
+                MAX_SHIFT
+            };
             for a in shift.iter_mut().take(moving) {
                 if rng.next_f64() < 0.5 {
-                    *a = MAX_SHIFT * (2.0 * rng.next_f64() - 1.0);
+                    *a = reach * (2.0 * rng.next_f64() - 1.0);
                 }
             }
             let sweep: f64 = shift.iter().map(|a| a.abs()).sum::<f64>() * 0.5;
@@ -829,6 +843,31 @@ mod tests {
             assert!(
                 searched < 0.92 * random,
                 "spp {spp} tile {m} dims {d}: {searched} against {random}"
+            );
+        }
+    }
+
+    #[test]
+    fn wide_edges_keep_the_moving_dimensions_stratified_across_pixels() {
+        // held-out edges that all move far (penumbrae of a 2 x 1 light, 4-D): the search with
+        // its share of wide edges against the same search without them, which trades the
+        // start's joint stratification of neighbouring pixels for lower error on narrow edges
+        for (spp, m) in [(4usize, 2usize), (4, 4)] {
+            let n = spp * m * m;
+            let (mut with, mut without) = (0.0, 0.0);
+            for seed in 0..2 {
+                let held = Search::with_wide(n, 4, 1000 + seed, [m, m], (1.0, WIDE.1));
+                let p = Search::new(n, 4, seed, [m, m]).run(Watch::none()).unwrap();
+                let q = Search::with_wide(n, 4, seed, [m, m], (0.0, WIDE.1))
+                    .run(Watch::none())
+                    .unwrap();
+                with += held.energy_of_pattern(&p);
+                without += held.energy_of_pattern(&q);
+            }
+            // measured: 0.60 (tile 2) and 0.74 (tile 4)
+            assert!(
+                with < 0.85 * without,
+                "spp {spp} tile {m}: {with} with wide edges, {without} without"
             );
         }
     }
