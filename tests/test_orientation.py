@@ -38,7 +38,9 @@ def _data(seed):
 def _check(vol, ref_img, atol=1e-5):
     """``vol`` (loaded by gridweave) against nibabel's closest canonical form of ``ref_img``."""
     ref = nib.as_closest_canonical(ref_img)
-    want = np.clip(np.asarray(ref.dataobj).astype(np.float32) / np.float32(255), 0, 1)
+    # the stored values, unconverted, permuted and flipped into the canonical frame
+    want = np.asarray(ref.dataobj)
+    assert vol.data.dtype == want.dtype
     np.testing.assert_array_equal(vol.data.transpose(2, 1, 0), want)
     np.testing.assert_allclose(vol.meta["canonical_affine"], ref.affine, atol=atol)
     np.testing.assert_allclose(vol.spacing, ref.header.get_zooms()[:3], rtol=1e-5)
@@ -129,7 +131,9 @@ def test_nrrd_with_a_list_of_data_files(tmp_path, style):
         f"NRRD0004\ntype: uint8\ndimension: 3\nsizes: {SHAPE[0]} {SHAPE[1]} {SHAPE[2]}\nencoding: raw\n"
         f"data file: {files}")
     vol = gridweave.load_volume(tmp_path / "v.nhdr", window=(0, 255))
-    np.testing.assert_array_equal(vol.data.transpose(2, 1, 0), data.astype(np.float32) / np.float32(255))
+    assert vol.data.dtype == np.uint8
+    np.testing.assert_array_equal(vol.data.transpose(2, 1, 0), data)
+    np.testing.assert_array_equal(vol.normalised().transpose(2, 1, 0), data.astype(np.float32) / np.float32(255))
     (tmp_path / f"slice{SHAPE[2]:02d}.raw").write_bytes(b"\0")
     with pytest.raises(gridweave.FormatError, match="truncated"):
         gridweave.load_volume(tmp_path / "v.nhdr")

@@ -34,8 +34,11 @@ def test_real_volumes_load(name, dims, dtype, spacing, vrange):
     assert v.dims == dims
     assert v.source_dtype == dtype
     assert v.spacing == pytest.approx(spacing)
-    assert v.data.dtype == np.float32 and v.data.flags.c_contiguous
-    assert v.data.min() == 0.0 and v.data.max() == 1.0
+    # the voxels stay in their stored type (native byte order); the window spans the data
+    assert v.data.dtype == np.dtype(dtype.split()[0]) and v.data.flags.c_contiguous
+    assert v.window == (v.data.min(), v.data.max())
+    n = v.normalised()
+    assert n.min() == 0.0 and n.max() == 1.0
     if vrange is not None:
         assert v.value_range == vrange
 
@@ -93,7 +96,8 @@ def test_nrrd_variants_roundtrip(tmp_path, endian, encoding, detached):
     assert sp == (0.5, 1.0, 2.0)
     v = gv.load_volume(p)
     assert v.dims == (5, 3, 4)
-    assert np.allclose(v.data, data / data.max())
+    assert v.data.dtype == np.uint16 and np.array_equal(v.data, data)  # stored, not converted
+    assert np.allclose(v.normalised(), data / data.max())
 
 
 def test_nrrd_written_by_pynrrd(tmp_path):
@@ -150,7 +154,8 @@ def test_nan_voxels_are_refused_or_zeroed(tmp_path):
     with pytest.raises(FormatError, match="1 voxels are NaN"):
         gv.load_volume(p)
     v = gv.load_volume(p, nan="zero")
-    assert v.data[1, 2, 3] == 0.0 and v.data.max() == 1.0
+    assert v.data.dtype == np.float32 and v.data[1, 2, 3] == v.window[0] == 0.0
+    assert v.normalised().max() == 1.0
     assert v.value_range == (0.0, pytest.approx(2 * 22 / 23))
 
 
@@ -194,7 +199,8 @@ def test_raw_and_numpy(tmp_path):
     p = tmp_path / "v.raw"
     p.write_bytes(data.astype(">u2").tobytes())
     v = gv.load_volume(p, dims=(5, 4, 3), dtype="uint16", byte_order="big")
-    assert np.allclose(v.data, data / data.max())
+    assert v.data.dtype == np.uint16 and np.array_equal(v.data, data)
+    assert np.allclose(v.normalised(), data / data.max())
     with pytest.raises(FormatError, match="bytes of data"):
         gv.load_volume(p, dims=(5, 4, 4), dtype="uint16")
     with pytest.raises(UsageError, match="needs dims"):
@@ -208,7 +214,7 @@ def test_raw_and_numpy(tmp_path):
     np.save(tmp_path / "a.npy", data)
     np.savez(tmp_path / "b.npz", vol=data, other=data)
     assert gv.load_volume(tmp_path / "a.npy").dims == (5, 4, 3)
-    assert gv.load_volume(tmp_path / "b.npz", key="vol", window=(0, 30)).data.max() == 1.0
+    assert gv.load_volume(tmp_path / "b.npz", key="vol", window=(0, 30)).normalised().max() == 1.0
     with pytest.raises(UsageError, match="key"):
         gv.load_volume(tmp_path / "b.npz")
     np.save(tmp_path / "c.npy", np.zeros((3, 3)))
@@ -227,7 +233,8 @@ def test_volume_values_are_read_only_without_freezing_the_callers_array():
 
 def test_window_and_builtins():
     v = gv.Volume.from_array(np.arange(8, dtype=np.int16).reshape(2, 2, 2) * 100, window=(100, 500))
-    assert v.data.ravel().tolist() == pytest.approx([0, 0, 0.25, 0.5, 0.75, 1, 1, 1])
+    assert v.data.dtype == np.int16 and v.window == (100, 500)
+    assert v.normalised().ravel().tolist() == pytest.approx([0, 0, 0.25, 0.5, 0.75, 1, 1, 1])
     with pytest.raises(UsageError):
         gv.Volume.from_array(np.zeros((2, 2, 2)), window=(5, 1))
     assert gv.load_volume("mlobb:21").dims == (21, 21, 21)

@@ -2,8 +2,11 @@
 in :mod:`gridweave.io.volumes`), transfer functions and rendering by texture-based slicing,
 interleaved slicing or ray marching (the renderers are in Rust; this module wraps them).
 
-A :class:`Volume` holds float32 values normalised to [0, 1] (by the data's range or a given
-window) in C order (z, y, x), the voxel spacing (sx, sy, sz) and what the file said.
+A :class:`Volume` holds the voxels in their stored type (uint8, uint16, int16 or float32; other
+types are converted once) in C order (z, y, x), the window of stored values that the transfer
+function's 0 and 1 stand for (by default the data's range), the voxel spacing (sx, sy, sz) and
+what the file said. The renderers interpolate the stored values and fold the window into the
+transfer function's lookup (see docs/volume.md), so no normalised copy is ever made.
 
 NaN policy: a volume with NaN voxels is refused (:class:`~gridweave.errors.FormatError`) unless
 ``nan="zero"`` is given, which maps them to the bottom of the window (0 after normalisation).
@@ -35,27 +38,32 @@ OFFSETS: tuple[str, ...] = tuple(_native.DEPTH_OFFSETS)
 
 @dataclass(eq=False)
 class Volume:
-    """A 3-D scalar field normalised to [0, 1] with its voxel spacing.
+    """A 3-D scalar field in its stored type, with the window of values the transfer function
+    spans and its voxel spacing.
 
-    ``data`` is a read-only view (no copy) of the array given; do not change that array afterwards,
-    since the block ranges that empty-space skipping uses are computed once and kept.
+    The values live in one native copy made at construction (float data is checked for NaN there,
+    once); ``data`` is a read-only view of it (NumPy refuses to make it writable), so the block
+    ranges of empty-space skipping always describe the values rendered. Assigning ``data`` or
+    ``window`` makes a new copy. uint8, uint16, int16 and float32 are kept as they are; int8 is
+    widened to int16; other real types are converted to float32 once.
 
     Attributes
     ----------
-    data : (nz, ny, nx) float32, C-contiguous, values in [0, 1]
+    data : (nz, ny, nx) uint8, uint16, int16 or float32, C-contiguous, read-only
     spacing : (sx, sy, sz) voxel spacing (physical units)
     name : where it came from
-    source_dtype : the stored type (``uint16``, ...), with byte order for multi-byte types
+    source_dtype : the file's type (``uint16``, ...), with byte order for multi-byte types
     value_range : (min, max) of the stored values (after any NIfTI scaling)
-    window : the (low, high) stored values mapped to 0 and 1
+    window : the (low, high) values of ``data`` that the transfer function's 0 and 1 stand for;
+        values outside it take the transfer function's end colours
     tf : the suggested transfer-function preset
 
     Examples
     --------
     >>> import numpy as np
     >>> v = Volume.from_array(np.arange(24, dtype=np.uint8).reshape(2, 3, 4), spacing=(1, 1, 2))
-    >>> v.dims, float(v.data.max()), v.value_range
-    ((4, 3, 2), 1.0, (0.0, 23.0))
+    >>> v.dims, v.data.dtype.name, v.window, float(v.normalised().max())
+    ((4, 3, 2), 'uint8', (0.0, 23.0), 1.0)
     """
 
     data: np.ndarray
@@ -67,14 +75,49 @@ class Volume:
     tf: str = "ct-skin-bone"
     meta: dict[str, Any] = field(default_factory=dict)
     _ranges: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
+    _stored: Any = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        # the values are read-only: the cached block ranges (empty-space skipping) describe them
-        self.data = np.ascontiguousarray(self.data, dtype=np.float32).view()  # a view: the caller's
-        self.data.flags.writeable = False  # array stays writable, this one is not
+        self._store()
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        super().__setattr__(name, value)
+        if name in ("data", "window") and self.__dict__.get("_stored") is not None:
+            self._store()  # the native copy follows the values and the window
+
+    def _store(self) -> None:
+        """Make the native copy of ``data`` (in its stored type) with ``window``."""
+        a = storable(self.data)
+        lo, hi = (float(w) for w in self.window)
+        if not (np.isfinite(lo) and np.isfinite(hi)) or hi < lo:
+            raise UsageError(f"a volume's window needs finite low <= high, got {lo}, {hi}")
+        try:  # a constant volume's window (low == high) maps everything to 0
+            stored = _native.StoredVolume(a, (lo, hi if hi > lo else lo + max(1.0, abs(lo))))
+        except ValueError as e:
+            raise FormatError(f"{self.name}: {e}") from None
+        object.__setattr__(self, "_stored", stored)
+        object.__setattr__(self, "data", stored.data)
+        object.__setattr__(self, "_ranges", None)
+
+    def normalised(self) -> np.ndarray:
+        """The values mapped by the window to [0, 1] (clipped), as a new float32 array: what the
+        transfer function reads, for displays and for peers that take normalised floats.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> Volume.from_array(np.array([[[0, 2], [4, 8]]] * 2, np.uint8), window=(0, 4)).normalised()[0].tolist()
+        [[0.0, 0.5], [1.0, 1.0]]
+        """
+        lo, hi = (float(w) for w in self.window)
+        out = np.empty(self.data.shape, np.float32)
+        span = hi - lo if hi > lo else np.inf
+        for k in range(self.data.shape[0]):  # slab by slab: no float64 copy of the whole volume
+            out[k] = np.clip((self.data[k].astype(np.float64) - lo) / span, 0.0, 1.0)
+        return out
 
     def block_ranges(self) -> np.ndarray:
-        """(min, max) of each 8^3 block, computed once (for empty-space skipping).
+        """(min, max) stored value of each 8^3 block (for empty-space skipping), computed once.
 
         Examples
         --------
@@ -82,7 +125,7 @@ class Volume:
         (8, 2)
         """
         if self._ranges is None:
-            self._ranges = _native.block_ranges(self.data)
+            object.__setattr__(self, "_ranges", self._stored.block_ranges())
         return self._ranges
 
     @classmethod
@@ -148,24 +191,34 @@ class Volume:
         """Size of the volume as float32, in bytes."""
         return int(self.data.size) * 4
 
+    @property
+    def nbytes(self) -> int:
+        """Size of the stored values, in bytes."""
+        return int(self.data.nbytes)
+
     @classmethod
     def from_array(cls, array: np.ndarray, spacing: tuple[float, float, float] = (1.0, 1.0, 1.0),
                    window: tuple[float, float] | None = None, nan: str = "error", name: str = "array",
                    tf: str = "ct-skin-bone") -> Volume:
-        """Normalise a (nz, ny, nx) array of any real type to [0, 1] (by its range or ``window``).
+        """A volume from a (nz, ny, nx) array of real numbers, its window the data's range or ``window``.
+
+        uint8, uint16, int16 and float32 values are kept in their type (the window is folded into the
+        transfer function's lookup), other types converted once (:func:`storable`); float values so
+        large that their differences would overflow float32 are normalised to [0, 1] instead (window
+        (0, 1)). With ``nan="zero"``, NaN voxels of float data become the window's low end.
 
         Examples
         --------
         >>> import numpy as np
         >>> v = Volume.from_array(np.array([[[0.0, 2.0], [4.0, 8.0]]] * 2), window=(0, 4))
-        >>> v.data[0].tolist()
-        [[0.0, 0.5], [1.0, 1.0]]
+        >>> v.data.dtype.name, v.normalised()[0].tolist()
+        ('float32', [[0.0, 0.5], [1.0, 1.0]])
         """
         a = np.asarray(array)
         if a.ndim != 3 or min(a.shape) < 2:
             raise UsageError(f"a volume needs a 3-D array with at least 2 voxels per axis, got shape {a.shape}")
-        if a.dtype.kind not in "biuf":
-            raise FormatError(f"volume values must be numbers, got type {a.dtype}")
+        if a.dtype.kind not in "iuf":
+            raise FormatError(f"volume values must be integers or floats, got type {a.dtype}")
         sp = check_spacing(spacing)
         if nan not in ("error", "zero"):
             raise UsageError(f"nan must be 'error' or 'zero', got {nan!r}")
@@ -185,9 +238,15 @@ class Volume:
             raise UsageError(f"the window must be finite, got {lo}, {hi}")
         if window is not None and hi <= lo:
             raise UsageError(f"the window's high end must exceed its low end, got {lo}, {hi}")
-        out = np.empty(a.shape, np.float32)
-        # float32 arithmetic, unless the values reach beyond float32's range: then float64
+        dt = a.dtype.newbyteorder("=") if a.dtype.byteorder in ("=", "|") else a.dtype
+        # float32 is kept unless its values reach so far that differences would overflow
         wide = max(abs(lo_v), abs(hi_v), abs(lo), abs(hi), hi - lo) > float(np.finfo(np.float32).max) / 4
+        if not wide:
+            out = storable(a)
+            if bad:  # NaN to the window's low end (0 after normalisation), in a copy
+                out = np.where(np.isfinite(out), out, np.float32(lo)).astype(np.float32)
+            return cls(out, sp, name, dtype_name(dt), (lo_v, hi_v), (lo, hi), tf)
+        out = np.empty(a.shape, np.float32)
         ft = np.float64 if wide else np.float32
         span = ft(hi - lo if hi > lo else np.inf)
         for k in range(a.shape[0]):  # slab by slab: no float64 copy of the whole volume
@@ -197,8 +256,31 @@ class Volume:
                 s[~np.isfinite(s)] = 0.0
             np.clip(s, 0.0, 1.0, out=s)
             out[k] = s
-        dt = a.dtype.newbyteorder("=") if a.dtype.byteorder in ("=", "|") else a.dtype
-        return cls(out, sp, name, dtype_name(dt), (lo_v, hi_v), (lo, hi), tf)
+        vol = cls(out, sp, name, dtype_name(dt), (lo_v, hi_v), (0.0, 1.0), tf)
+        vol.meta["window"] = [lo, hi]  # the window the values were normalised by
+        return vol
+
+
+def storable(a: np.ndarray) -> np.ndarray:
+    """``a`` in a type the renderers keep (uint8, uint16, int16, float32; native byte order,
+    C order), converted only when it is in another one.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> storable(np.zeros((2, 2, 2), ">u2")).dtype.str, storable(np.zeros((2, 2, 2), np.float64)).dtype.name
+    ('<u2', 'float32')
+    """
+    a = np.asarray(a)
+    if a.dtype.kind not in "iuf":
+        raise FormatError(f"volume values must be integers or floats, got type {a.dtype}")
+    if a.dtype == np.int8:
+        t: Any = np.int16
+    elif a.dtype.kind in "ui" and a.dtype.itemsize <= 2:
+        t = a.dtype.newbyteorder("=")
+    else:
+        t = np.float32
+    return np.ascontiguousarray(a, dtype=t)
 
 
 # ---------------------------------------------------------------- built-ins
@@ -405,7 +487,7 @@ def render_volume(volume: Volume | str | os.PathLike[str], tf: str | os.PathLike
     v = orientation.direction(view)
     up = None if up is None else orientation.direction(up)
     pts = transfer_function(vol.tf if tf is None else tf)
-    data = np.ascontiguousarray(vol.data, dtype=np.float32)
+    data = vol._stored
     from gridweave import gpu
 
     backend = gpu.check_backend(backend)
@@ -415,4 +497,4 @@ def render_volume(volume: Volume | str | os.PathLike[str], tf: str | os.PathLike
     if backend == "gpu":
         return gpu._call(_native.render_volume, data, vol.spacing, pts, **kw)
     with usage_errors():
-        return _native.render_volume(data, vol.spacing, pts, ranges=vol.block_ranges(), progress=progress, **kw)
+        return _native.render_volume(data, vol.spacing, pts, progress=progress, **kw)

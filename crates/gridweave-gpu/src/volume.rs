@@ -64,7 +64,8 @@ impl<'c> GpuVolume<'c> {
                     origin: wgpu::Origin3d::ZERO,
                     aspect: wgpu::TextureAspect::All,
                 },
-                bytemuck::cast_slice(vol.data()),
+                // the texture holds the window-normalised values (the LUT's [0, 1])
+                bytemuck::cast_slice(&vol.normalised()),
                 wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(dims[0] as u32 * 4),

@@ -3,11 +3,12 @@ use crate::watched::watched;
 use crate::{array2, count, to_py};
 use gridweave::volume::{
     self, BlockRanges, Compositing, DepthOffsets, Projection, RenderMethod, RenderOptions,
-    TransferFunction, VolumeView,
+    TransferFunction, Volume, VoxelSlice, Voxels,
 };
+use numpy::ndarray::ArrayView3;
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3,
-    PyUntypedArrayMethods,
+    Element, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2,
+    PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -28,16 +29,133 @@ fn transfer_function(points: &PyReadonlyArray2<'_, f32>) -> PyResult<TransferFun
     TransferFunction::new(pts).map_err(to_py)
 }
 
-/// Renders a (nz, ny, nx) float32 C-contiguous volume on the `backend` (cpu or gpu); returns
+/// A volume owning its voxels in their stored type (uint8, uint16, int16 or float32), with
+/// the window of stored values the transfer function's [0, 1] spans and its block ranges.
+/// Made once from a (nz, ny, nx) array (copied; float data scanned for finiteness here only);
+/// nothing changes it afterwards (`data` is a read-only view of its values).
+#[pyclass(module = "gridweave._native", frozen)]
+pub(crate) struct StoredVolume {
+    vol: Volume,
+    ranges: BlockRanges,
+}
+
+/// The values of a 3-D array of `T` as an x-fastest vector, and the dims (nx, ny, nz).
+fn stored<T: Element + Copy>(a: &Bound<'_, PyArray3<T>>) -> PyResult<(Vec<T>, [usize; 3])> {
+    let r = a.try_readonly()?;
+    let shape = r.shape().to_vec();
+    let v = match r.as_slice() {
+        Ok(s) => s.to_vec(),
+        Err(_) => r.as_array().iter().copied().collect(), // C order, whatever the strides
+    };
+    Ok((v, [shape[2], shape[1], shape[0]]))
+}
+
+#[pymethods]
+impl StoredVolume {
+    #[new]
+    fn new(py: Python<'_>, data: &Bound<'_, PyAny>, window: (f64, f64)) -> PyResult<Self> {
+        let arr = data.cast::<PyUntypedArray>().map_err(|_| {
+            PyValueError::new_err("a volume is a NumPy array of shape (nz, ny, nx)")
+        })?;
+        if arr.ndim() != 3 {
+            return Err(PyValueError::new_err(format!(
+                "a volume is a 3-D array (nz, ny, nx), got {} dimensions",
+                arr.ndim()
+            )));
+        }
+        let (voxels, dims) = if let Ok(a) = data.cast::<PyArray3<u8>>() {
+            let (v, d) = stored(a)?;
+            (Voxels::U8(v), d)
+        } else if let Ok(a) = data.cast::<PyArray3<u16>>() {
+            let (v, d) = stored(a)?;
+            (Voxels::U16(v), d)
+        } else if let Ok(a) = data.cast::<PyArray3<i16>>() {
+            let (v, d) = stored(a)?;
+            (Voxels::I16(v), d)
+        } else if let Ok(a) = data.cast::<PyArray3<f32>>() {
+            let (v, d) = stored(a)?;
+            (Voxels::F32(v), d)
+        } else {
+            return Err(PyValueError::new_err(format!(
+                "volume voxels must be uint8, uint16, int16 or float32 (native byte order), got {}",
+                arr.dtype()
+            )));
+        };
+        py.detach(|| {
+            let vol = Volume::from_voxels(dims, [1.0; 3], voxels, [window.0, window.1])?;
+            let ranges = BlockRanges::new(&vol.view());
+            Ok(StoredVolume { vol, ranges })
+        })
+        .map_err(to_py)
+    }
+
+    /// The stored values, (nz, ny, nx), read-only, without a copy.
+    #[getter]
+    fn data<'py>(this: Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        let [nx, ny, nz] = this.get().vol.dims();
+        let owner = this.clone().into_any();
+        fn view<'py, T: Element>(
+            d: &[T],
+            shape: (usize, usize, usize),
+            owner: Bound<'py, PyAny>,
+        ) -> PyResult<Bound<'py, PyAny>> {
+            let a = ArrayView3::from_shape(shape, d)
+                .map_err(|e| PyValueError::new_err(e.to_string()))?;
+            // SAFETY: `d` is the frozen StoredVolume's own vector, never reallocated or
+            // changed (no method mutates it), and `owner` (that object) becomes the array's
+            // base, so the memory outlives the array.
+            let arr = unsafe { PyArray3::borrow_from_array(&a, owner) };
+            // read-only, for good: the base has no writable buffer, so NumPy refuses to set
+            // the flag back
+            arr.getattr("flags")?.setattr("writeable", false)?;
+            Ok(arr.into_any())
+        }
+        let shape = (nz, ny, nx);
+        match this.get().vol.voxels() {
+            VoxelSlice::U8(d) => view(d, shape, owner),
+            VoxelSlice::U16(d) => view(d, shape, owner),
+            VoxelSlice::I16(d) => view(d, shape, owner),
+            VoxelSlice::F32(d) => view(d, shape, owner),
+        }
+    }
+
+    /// The stored values the transfer function's 0 and 1 stand for.
+    #[getter]
+    fn window(&self) -> (f64, f64) {
+        let [lo, hi] = self.vol.window();
+        (lo, hi)
+    }
+
+    /// The stored type's NumPy name.
+    #[getter]
+    fn dtype(&self) -> &'static str {
+        self.vol.voxels().type_name()
+    }
+
+    /// The (min, max) stored value of each 8³ block (empty-space skipping), (n, 2) float32.
+    fn block_ranges<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        array2(
+            py,
+            self.ranges
+                .ranges()
+                .iter()
+                .flat_map(|&(a, b)| [a, b])
+                .collect(),
+            2,
+        )
+    }
+}
+
+/// Renders a volume on the `backend` (cpu or gpu) with the given voxel spacing; returns
 /// (H, W, 4) float32 RGBA.
 #[pyfunction]
-#[pyo3(signature = (data, spacing, tf, method="interleaved", planes=60, tile=2, offsets="blue-noise", seed=0,
+#[pyo3(signature = (volume, spacing, tf, method="interleaved", planes=60, tile=2, offsets="blue-noise", seed=0,
     size=(512, 512), view=(0.0, -1.0, 0.0), up=None, projection="orthographic", bits8=false,
     early_termination=0.999, ranges=None, progress=None, backend="cpu"))]
 #[allow(clippy::too_many_arguments)]
 fn render_volume<'py>(
     py: Python<'py>,
-    data: PyReadonlyArray3<'py, f32>,
+    volume: &StoredVolume,
     spacing: (f64, f64, f64),
     tf: PyReadonlyArray2<'py, f32>,
     method: &str,
@@ -56,7 +174,10 @@ fn render_volume<'py>(
     backend: &str,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let tf = transfer_function(&tf)?;
-    let vol = view_of(&data, (spacing.0, spacing.1, spacing.2))?;
+    let vol = volume
+        .vol
+        .view_with_spacing([spacing.0, spacing.1, spacing.2])
+        .map_err(to_py)?;
     // given ranges are checked whatever the backend; the GPU renderers do not use them
     let ranges = match ranges {
         Some(r) => {
@@ -93,9 +214,9 @@ fn render_volume<'py>(
     let (w, h) = (o.size[0], o.size[1]);
     let img = match backend {
         "cpu" => {
-            let ranges = ranges.unwrap_or_else(|| py.detach(|| BlockRanges::new(&vol)));
+            let ranges = ranges.as_ref().unwrap_or(&volume.ranges);
             watched(py, progress.as_ref(), |w| {
-                volume::render_with_watched(vol, &ranges, &tf, &o, w)
+                volume::render_with_watched(vol, ranges, &tf, &o, w)
             })?
             .map_err(to_py)?
         }
@@ -116,34 +237,7 @@ fn render_volume<'py>(
     img.into_pyarray(py).reshape([h, w, 4])
 }
 
-fn view_of<'a>(
-    data: &'a PyReadonlyArray3<'_, f32>,
-    spacing: (f64, f64, f64),
-) -> PyResult<VolumeView<'a>> {
-    let shape = data.shape().to_vec();
-    let dims = [shape[2], shape[1], shape[0]];
-    let slice = data
-        .as_slice()
-        .map_err(|_| PyValueError::new_err("the volume must be a C-contiguous float32 array"))?;
-    VolumeView::new(dims, [spacing.0, spacing.1, spacing.2], slice).map_err(to_py)
-}
-
-/// The (min, max) of each 8³ block of a (nz, ny, nx) float32 volume, for empty-space skipping.
-#[pyfunction]
-fn block_ranges<'py>(
-    py: Python<'py>,
-    data: PyReadonlyArray3<'py, f32>,
-) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let vol = view_of(&data, (1.0, 1.0, 1.0))?;
-    let r = py.detach(|| BlockRanges::new(&vol));
-    array2(
-        py,
-        r.ranges().iter().flat_map(|&(a, b)| [a, b]).collect(),
-        2,
-    )
-}
-
-/// A synthetic volume by name (`mlobb`, `phantom`) of side n: (nz, ny, nx) float32.
+/// A synthetic volume by name (`mlobb`, `phantom`) of side n: (nz, ny, nx) float32 in [0, 1].
 #[pyfunction]
 fn synthetic_volume<'py>(
     py: Python<'py>,
@@ -162,7 +256,10 @@ fn synthetic_volume<'py>(
     }
     .map_err(to_py)?;
     let [nx, ny, nz] = v.dims();
-    v.into_data().into_pyarray(py).reshape([nz, ny, nx])
+    let Voxels::F32(d) = v.into_voxels() else {
+        unreachable!("the synthetic volumes are float32")
+    };
+    d.into_pyarray(py).reshape([nz, ny, nx])
 }
 
 /// Control points (n, 5) of a preset transfer function.
@@ -247,7 +344,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_VOXELS", volume::MAX_VOXELS)?;
     m.add_function(wrap_pyfunction!(volume_name, m)?)?;
     m.add_function(wrap_pyfunction!(render_volume, m)?)?;
-    m.add_function(wrap_pyfunction!(block_ranges, m)?)?;
+    m.add_class::<StoredVolume>()?;
     m.add_function(wrap_pyfunction!(synthetic_volume, m)?)?;
     m.add_function(wrap_pyfunction!(tf_preset, m)?)?;
     m.add_function(wrap_pyfunction!(tf_presets, m)?)?;

@@ -1,8 +1,13 @@
 //! The per-sample reads of the ray loops (cell, occupancy, trilinear value, LUT entry) on
 //! invariants hoisted out of their structs once per render.
+//!
+//! The voxels are read in their stored type. An integer voxel's x-neighbour lies in the next
+//! bytes, so one 32-bit read brings the pair (v[x], v[x + 1]) that a trilinear cell needs on
+//! each of its four rows: four gathers per sample instead of eight. The interpolated stored
+//! value is mapped to its LUT index by the volume's window ([`LutMap`]).
 use super::occupancy::{BlockRanges, Occupancy};
-use super::tf::{lut_index, LUT_SIZE};
-use super::VolumeView;
+use super::tf::{lut_slot, LutMap, LUT_SIZE};
+use super::{VolumeView, VoxelSlice};
 
 /// The loop invariants of the per-sample work, copied out of their structs once per render so
 /// the inner loops read plain locals: volume strides and clamps, the block grid of the
@@ -11,7 +16,9 @@ use super::VolumeView;
 /// [`Occupancy::visible_cell`], so the images are bit for bit the same.
 #[derive(Clone, Copy)]
 pub(super) struct Fetch<'a> {
-    data: &'a [f32],
+    voxels: VoxelSlice<'a>,
+    /// Stored value to LUT position.
+    map: LutMap,
     nx: usize,
     nxy: usize,
     /// n − 1 per axis (the clamp of a coordinate).
@@ -33,12 +40,13 @@ impl<'a> Fetch<'a> {
         assert!(
             blocks == BlockRanges::block_dims(vol.dims())
                 && visible.len() == blocks[0] * blocks[1] * blocks[2]
-                && vol.data.len() == nx * ny * nz,
+                && vol.voxels.len() == nx * ny * nz,
             "occupancy of another volume"
         );
         let lut: &[[f32; 4]; LUT_SIZE] = lut.try_into().expect("a LUT has LUT_SIZE entries");
         Fetch {
-            data: vol.data,
+            voxels: vol.voxels,
+            map: vol.lut_map(),
             nx,
             nxy: nx * ny,
             hi: vol.dims().map(|n| (n - 1) as f32),
@@ -112,9 +120,15 @@ impl<'a> Fetch<'a> {
             let at = |a: usize| (c[a][l] as f32 + ahead[a][l]) as isize;
             let (nx, nxy) = (self.nx as isize, self.nxy as isize);
             let b = at(2) * nxy + at(1) * nx + at(0);
+            let (base, size) = match self.voxels {
+                VoxelSlice::U8(d) => (d.as_ptr().cast::<i8>(), 1),
+                VoxelSlice::U16(d) => (d.as_ptr().cast::<i8>(), 2),
+                VoxelSlice::I16(d) => (d.as_ptr().cast::<i8>(), 2),
+                VoxelSlice::F32(d) => (d.as_ptr().cast::<i8>(), 4),
+            };
             for d in [0, nx, nxy, nxy + nx] {
                 // a pointer that may lie outside the volume, never read through
-                let p = self.data.as_ptr().wrapping_offset(b + d) as *const i8;
+                let p = base.wrapping_offset((b + d) * size);
                 // SAFETY: a prefetch is a hint that never faults and never reads into the
                 // program, whatever the address; SSE is part of every x86-64 CPU.
                 unsafe {
@@ -127,7 +141,7 @@ impl<'a> Fetch<'a> {
     }
 
     /// [`VolumeView::interpolate`] in every lane, in cells from [`Fetch::cells`]: the same
-    /// f32 operations in the same order as [`super::trilinear`].
+    /// f32 operations in the same order as [`super::trilinear`], on the stored values.
     #[inline(always)]
     pub(super) fn interpolate<const L: usize>(
         &self,
@@ -140,18 +154,15 @@ impl<'a> Fetch<'a> {
             // at most nxy·nz − 1 < 2^31 (see below): exact in u32
             b[l] = c[2][l] * nxy + c[1][l] * nx + c[0][l];
         }
-        let at = |d: u32| -> [f32; L] {
-            let mut v = [0f32; L];
-            for l in 0..L {
-                // (through i32: below 2^31, so 32-bit gather indices do)
-                let i = (b[l] + d) as i32 as usize;
-                debug_assert!(i < self.data.len());
-                // SAFETY: `cells` keeps c[a] ≤ n_a − 2 on every axis and the view holds
-                // nx·ny·nz values (asserted in `new`), so every corner index, at most
-                // b + nxy + nx + 1, is in bounds.
-                v[l] = unsafe { *self.data.get_unchecked(i) };
-            }
-            v
+        // the x-pairs (v[x], v[x + 1]) of the cell's four rows; `cells` keeps c[a] ≤ n_a − 2
+        // on every axis and the view holds nx·ny·nz values (asserted in `new`), so every
+        // corner index, at most b + nxy + nx + 1, is in bounds
+        let rows = [0, nx, nxy, nxy + nx];
+        let p = match self.voxels {
+            VoxelSlice::F32(d) => rows.map(|r| (gather(d, &b, r), gather(d, &b, r + 1))),
+            VoxelSlice::U16(d) => rows.map(|r| pairs_16(d, &b, r, |h| h as i32)),
+            VoxelSlice::I16(d) => rows.map(|r| pairs_16(d, &b, r, |h| h as i16 as i32)),
+            VoxelSlice::U8(d) => rows.map(|r| pairs_8(d, &b, r)),
         };
         let lerp = |p: &[f32; L], q: &[f32; L], t: &[f32; L]| -> [f32; L] {
             let mut v = [0f32; L];
@@ -161,23 +172,24 @@ impl<'a> Fetch<'a> {
             v
         };
         let [tx, ty, tz] = t;
-        let c00 = lerp(&at(0), &at(1), tx);
-        let c10 = lerp(&at(nx), &at(nx + 1), tx);
-        let c01 = lerp(&at(nxy), &at(nxy + 1), tx);
-        let c11 = lerp(&at(nxy + nx), &at(nxy + nx + 1), tx);
+        let c00 = lerp(&p[0].0, &p[0].1, tx);
+        let c10 = lerp(&p[1].0, &p[1].1, tx);
+        let c01 = lerp(&p[2].0, &p[2].1, tx);
+        let c11 = lerp(&p[3].0, &p[3].1, tx);
         let c0 = lerp(&c00, &c10, ty);
         let c1 = lerp(&c01, &c11, ty);
         lerp(&c0, &c1, tz)
     }
 
-    /// The LUT entries of the values `v`, one array per channel.
+    /// The LUT entries of the interpolated stored values `v`, one array per channel.
     #[inline(always)]
     pub(super) fn lut<const L: usize>(&self, v: &[f32; L]) -> [[f32; L]; 4] {
+        let LutMap { scale, offset } = self.map;
         let mut i = [0i32; L];
         for l in 0..L {
-            // lut_index is at most LUT_SIZE − 1 (a power of two): the mask changes nothing
+            // lut_slot is at most LUT_SIZE − 1 (a power of two): the mask changes nothing
             // and lets the compiler drop the bounds check
-            i[l] = (lut_index(v[l]) & (LUT_SIZE - 1)) as i32;
+            i[l] = (lut_slot(v[l] * scale + offset) & (LUT_SIZE - 1)) as i32;
         }
         // one gather per channel from the flat table (entry i's channel ch at 4i + ch)
         #[inline(always)]
@@ -195,4 +207,84 @@ impl<'a> Fetch<'a> {
         let channel = |ch| channel(flat, &i, ch);
         [channel(0), channel(1), channel(2), channel(3)]
     }
+}
+
+/// The f32 values at b[l] + r in every lane.
+///
+/// Every index b[l] + r must be below `d.len()` (and below 2^31).
+#[inline(always)]
+fn gather<const L: usize>(d: &[f32], b: &[u32; L], r: u32) -> [f32; L] {
+    let mut v = [0f32; L];
+    for l in 0..L {
+        // (through i32: below 2^31, so 32-bit gather indices do)
+        let i = (b[l] + r) as i32 as usize;
+        debug_assert!(i < d.len());
+        // SAFETY: in bounds by the caller's contract (see `Fetch::interpolate`).
+        v[l] = unsafe { *d.get_unchecked(i) };
+    }
+    v
+}
+
+/// The 16-bit pairs (v[i], v[i + 1]) at i = b[l] + r in every lane, each by one 32-bit read
+/// at v[i]'s address, widened by `wide` (zero or sign extension of the raw bits).
+///
+/// Every index b[l] + r + 1 must be below `d.len()` (and below 2^31).
+#[inline(always)]
+fn pairs_16<T: Copy, const L: usize>(
+    d: &[T],
+    b: &[u32; L],
+    r: u32,
+    wide: impl Fn(u16) -> i32,
+) -> ([f32; L], [f32; L]) {
+    debug_assert!(std::mem::size_of::<T>() == 2);
+    let (mut v0, mut v1) = ([0f32; L], [0f32; L]);
+    for l in 0..L {
+        let i = (b[l] + r) as i32 as usize;
+        debug_assert!(i + 1 < d.len());
+        // SAFETY: T is 2 bytes and i + 1 < d.len() (the caller's contract: the cell's far x
+        // corner is in the volume), so the 4 bytes from element i are elements i and i + 1,
+        // inside `d`; the read is unaligned (a 2-byte element's address).
+        let w = unsafe { d.as_ptr().add(i).cast::<u32>().read_unaligned() };
+        // element i is the half at the lower address
+        let (lo, hi) = if cfg!(target_endian = "little") {
+            (w as u16, (w >> 16) as u16)
+        } else {
+            ((w >> 16) as u16, w as u16)
+        };
+        // 16-bit values are exact in f32
+        v0[l] = wide(lo) as f32;
+        v1[l] = wide(hi) as f32;
+    }
+    (v0, v1)
+}
+
+/// The 8-bit pairs (v[i], v[i + 1]) at i = b[l] + r in every lane, each by one 32-bit read:
+/// at i, or at the last four bytes where those would pass the end (then shifted into place).
+///
+/// Every index b[l] + r + 1 must be below `d.len()`, which must be at least 4 (a volume has
+/// at least 8 voxels) and below 2^31.
+#[inline(always)]
+fn pairs_8<const L: usize>(d: &[u8], b: &[u32; L], r: u32) -> ([f32; L], [f32; L]) {
+    debug_assert!(d.len() >= 4);
+    let last = (d.len() - 4) as u32;
+    let (mut v0, mut v1) = ([0f32; L], [0f32; L]);
+    for l in 0..L {
+        let i = b[l] + r;
+        let a = i.min(last);
+        debug_assert!(i as usize + 1 < d.len());
+        // SAFETY: a ≤ d.len() − 4, so the 4 bytes from a are inside `d`; a read of u8 data
+        // as u32 is unaligned.
+        let w = unsafe {
+            d.as_ptr()
+                .add(a as i32 as usize)
+                .cast::<u32>()
+                .read_unaligned()
+        };
+        // bytes in address order from the lowest bits, then i's byte to the bottom: i − a ≤ 2
+        // (i + 1 < len), so the pair is in the word
+        let w = u32::from_le(w) >> ((i - a) * 8);
+        v0[l] = (w & 0xff) as i32 as f32;
+        v1[l] = ((w >> 8) & 0xff) as i32 as f32;
+    }
+    (v0, v1)
 }

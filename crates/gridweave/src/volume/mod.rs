@@ -1,7 +1,7 @@
 //! Volume rendering with interleaved depth offsets (the paper's §3.3, after Cabral et al. 1994).
 //!
-//! A [`Volume`] is a 3-D scalar field of f32 values (normalised to [0, 1] by the caller) with a
-//! voxel spacing. It is rendered by emission–absorption compositing along the rays of a
+//! A [`Volume`] is a 3-D scalar field in its stored type (u8, u16, i16 or f32, [`Voxels`]) with a
+//! voxel spacing and the window of stored values that the transfer function's [0, 1] spans. It is rendered by emission–absorption compositing along the rays of a
 //! [`Camera`], either by texture-based slicing ([`Slicer`]: P view-aligned planes, back to
 //! front, optionally in 8-bit framebuffer precision) or by an equidistant ray marcher
 //! ([`RayMarcher`]). Both are [`GridRenderer`](crate::GridRenderer)s: interleaved slicing is a
@@ -53,17 +53,106 @@ pub use raymarch::RayMarcher;
 pub use render::{render, render_with, render_with_watched};
 pub use slicer::Slicer;
 pub use synth::{marschner_lobb, phantom};
+use tf::LutMap;
 pub use tf::{TransferFunction, LUT_SIZE};
 
 /// Largest number of voxels a volume may have (2^31).
 pub const MAX_VOXELS: usize = 1 << 31;
 
-/// A 3-D scalar field with its voxel spacing, owning its f32 values (x fastest, then y, then z).
+/// A volume's voxels in their stored type (x fastest, then y, then z), owned.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Voxels {
+    /// Unsigned 8-bit values.
+    U8(Vec<u8>),
+    /// Unsigned 16-bit values (CT, most MR).
+    U16(Vec<u16>),
+    /// Signed 16-bit values (CT in Hounsfield units).
+    I16(Vec<i16>),
+    /// Finite f32 values.
+    F32(Vec<f32>),
+}
+
+/// A volume's voxels in their stored type, borrowed.
+#[derive(Clone, Copy, Debug)]
+pub enum VoxelSlice<'a> {
+    /// Unsigned 8-bit values.
+    U8(&'a [u8]),
+    /// Unsigned 16-bit values.
+    U16(&'a [u16]),
+    /// Signed 16-bit values.
+    I16(&'a [i16]),
+    /// Finite f32 values.
+    F32(&'a [f32]),
+}
+
+impl Voxels {
+    /// The borrowed values.
+    pub fn as_slice(&self) -> VoxelSlice<'_> {
+        match self {
+            Voxels::U8(v) => VoxelSlice::U8(v),
+            Voxels::U16(v) => VoxelSlice::U16(v),
+            Voxels::I16(v) => VoxelSlice::I16(v),
+            Voxels::F32(v) => VoxelSlice::F32(v),
+        }
+    }
+}
+
+impl VoxelSlice<'_> {
+    /// Number of voxels.
+    pub fn len(&self) -> usize {
+        match self {
+            VoxelSlice::U8(v) => v.len(),
+            VoxelSlice::U16(v) => v.len(),
+            VoxelSlice::I16(v) => v.len(),
+            VoxelSlice::F32(v) => v.len(),
+        }
+    }
+    /// Whether there are no voxels.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The stored type's name (`uint8`, `uint16`, `int16`, `float32`, NumPy's spelling).
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            VoxelSlice::U8(_) => "uint8",
+            VoxelSlice::U16(_) => "uint16",
+            VoxelSlice::I16(_) => "int16",
+            VoxelSlice::F32(_) => "float32",
+        }
+    }
+    /// Bytes per voxel.
+    pub fn item_size(&self) -> usize {
+        match self {
+            VoxelSlice::U8(_) => 1,
+            VoxelSlice::U16(_) | VoxelSlice::I16(_) => 2,
+            VoxelSlice::F32(_) => 4,
+        }
+    }
+    /// Value `i` as f32 (exact for every stored type).
+    #[inline]
+    pub fn get(&self, i: usize) -> f32 {
+        match self {
+            VoxelSlice::U8(v) => v[i] as f32,
+            VoxelSlice::U16(v) => v[i] as f32,
+            VoxelSlice::I16(v) => v[i] as f32,
+            VoxelSlice::F32(v) => v[i],
+        }
+    }
+}
+
+/// A 3-D scalar field with its voxel spacing, owning its voxels in their stored type, and the
+/// window of stored values mapped to 0 and 1 (the normalised value a transfer function reads).
+///
+/// The window is folded into the transfer function's LUT index (the renderers interpolate the
+/// stored values and map the result), so a volume is never converted to normalised floats.
+/// Its values cannot change after construction (there is no mutable access): the finiteness
+/// scan of float data runs once, here.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Volume {
     dims: [usize; 3],
     spacing: [f64; 3],
-    data: Vec<f32>,
+    voxels: Voxels,
+    window: [f64; 2],
 }
 
 /// A borrowed volume: what the renderers read (so a caller's array need not be copied).
@@ -71,10 +160,26 @@ pub struct Volume {
 pub struct VolumeView<'a> {
     dims: [usize; 3],
     spacing: [f64; 3],
-    data: &'a [f32],
+    voxels: VoxelSlice<'a>,
+    window: [f64; 2],
 }
 
-fn check(dims: [usize; 3], spacing: [f64; 3], data: &[f32]) -> Result<()> {
+fn check_spacing(spacing: [f64; 3]) -> Result<()> {
+    if let Some(s) = spacing.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+        return Err(invalid(format!(
+            "voxel spacings must be positive numbers, got {s}"
+        )));
+    }
+    Ok(())
+}
+
+/// The checks of every volume; the finiteness scan only for float data.
+fn check(
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    voxels: VoxelSlice<'_>,
+    window: [f64; 2],
+) -> Result<()> {
     if dims.iter().any(|&n| n < 2) {
         return Err(invalid(format!(
             "a volume needs at least 2 voxels along every axis, got {} × {} × {}",
@@ -86,13 +191,13 @@ fn check(dims: [usize; 3], spacing: [f64; 3], data: &[f32]) -> Result<()> {
         .and_then(|v| v.checked_mul(dims[2]));
     match n {
         Some(n) if n <= MAX_VOXELS => {
-            if data.len() != n {
+            if voxels.len() != n {
                 return Err(invalid(format!(
                     "a {} × {} × {} volume needs {n} values, got {}",
                     dims[0],
                     dims[1],
                     dims[2],
-                    data.len()
+                    voxels.len()
                 )));
             }
         }
@@ -103,15 +208,32 @@ fn check(dims: [usize; 3], spacing: [f64; 3], data: &[f32]) -> Result<()> {
             )))
         }
     }
-    if let Some(s) = spacing.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+    check_spacing(spacing)?;
+    let [lo, hi] = window;
+    // the LUT map's scale (LUT_SIZE − 1)/(hi − lo) must be a positive normal f32
+    let scale = (LUT_SIZE - 1) as f64 / (hi - lo);
+    if !(lo.is_finite() && hi.is_finite() && hi > lo && scale.is_finite())
+        || (scale as f32) < f32::MIN_POSITIVE
+        || (lo * scale).abs() > 1e30
+    {
         return Err(invalid(format!(
-            "voxel spacings must be positive numbers, got {s}"
+            "a volume's window needs finite low < high (of reasonable size), got {lo}, {hi}"
         )));
     }
-    // a vectorizable scan in parallel chunks; the exact position only when something is wrong
-    let bad = data
+    let VoxelSlice::F32(data) = voxels else {
+        return Ok(()); // integers are always finite
+    };
+    // one vectorizable scan in parallel chunks (finiteness and range); the exact position
+    // only when something is wrong
+    let none = (false, f32::INFINITY, f32::NEG_INFINITY);
+    let (bad, mn, mx) = data
         .par_chunks(1 << 16)
-        .any(|c| c.iter().fold(false, |acc, v| acc | !v.is_finite()));
+        .map(|c| {
+            c.iter().fold(none, |(b, lo, hi), &v| {
+                (b | !v.is_finite(), lo.min(v), hi.max(v))
+            })
+        })
+        .reduce(|| none, |x, y| (x.0 | y.0, x.1.min(y.1), x.2.max(y.2)));
     if let Some(i) = if bad {
         data.iter().position(|v| !v.is_finite())
     } else {
@@ -127,18 +249,36 @@ fn check(dims: [usize; 3], spacing: [f64; 3], data: &[f32]) -> Result<()> {
             data[i]
         )));
     }
+    // interpolation takes differences of values: they must stay finite in f32
+    if (mx as f64 - mn as f64) > f32::MAX as f64 {
+        return Err(invalid(format!(
+            "float voxels from {mn} to {mx} span more than float32 holds; normalise them first"
+        )));
+    }
     Ok(())
 }
 
 impl Volume {
-    /// A volume of `dims` = (nx, ny, nz) voxels, x fastest; every value finite, every
-    /// spacing positive, at least 2 voxels per axis.
+    /// A volume of `dims` = (nx, ny, nz) normalised f32 values (window [0, 1]), x fastest;
+    /// every value finite, every spacing positive, at least 2 voxels per axis.
     pub fn new(dims: [usize; 3], spacing: [f64; 3], data: Vec<f32>) -> Result<Self> {
-        check(dims, spacing, &data)?;
+        Self::from_voxels(dims, spacing, Voxels::F32(data), [0.0, 1.0])
+    }
+    /// A volume of stored values; `window` = (low, high): the stored values the transfer
+    /// function's 0 and 1 stand for (values outside it take the transfer function's end
+    /// colours). Same checks as [`Volume::new`]; only float data is scanned (for finiteness).
+    pub fn from_voxels(
+        dims: [usize; 3],
+        spacing: [f64; 3],
+        voxels: Voxels,
+        window: [f64; 2],
+    ) -> Result<Self> {
+        check(dims, spacing, voxels.as_slice(), window)?;
         Ok(Volume {
             dims,
             spacing,
-            data,
+            voxels,
+            window,
         })
     }
     /// The borrowed view the renderers take.
@@ -146,8 +286,17 @@ impl Volume {
         VolumeView {
             dims: self.dims,
             spacing: self.spacing,
-            data: &self.data,
+            voxels: self.voxels.as_slice(),
+            window: self.window,
         }
+    }
+    /// The view with another voxel spacing (checked; the values are not scanned again).
+    pub fn view_with_spacing(&self, spacing: [f64; 3]) -> Result<VolumeView<'_>> {
+        check_spacing(spacing)?;
+        Ok(VolumeView {
+            spacing,
+            ..self.view()
+        })
     }
     /// Voxel counts (nx, ny, nz).
     pub fn dims(&self) -> [usize; 3] {
@@ -157,24 +306,38 @@ impl Volume {
     pub fn spacing(&self) -> [f64; 3] {
         self.spacing
     }
-    /// The values, x fastest.
-    pub fn data(&self) -> &[f32] {
-        &self.data
+    /// The stored values, x fastest.
+    pub fn voxels(&self) -> VoxelSlice<'_> {
+        self.voxels.as_slice()
     }
-    /// The values, x fastest, without a copy.
-    pub fn into_data(self) -> Vec<f32> {
-        self.data
+    /// The stored values the transfer function's 0 and 1 stand for.
+    pub fn window(&self) -> [f64; 2] {
+        self.window
+    }
+    /// The stored values, x fastest, without a copy.
+    pub fn into_voxels(self) -> Voxels {
+        self.voxels
     }
 }
 
 impl<'a> VolumeView<'a> {
-    /// Borrows `data` as a volume (same checks as [`Volume::new`]).
+    /// Borrows normalised f32 values as a volume (same checks as [`Volume::new`]).
     pub fn new(dims: [usize; 3], spacing: [f64; 3], data: &'a [f32]) -> Result<Self> {
-        check(dims, spacing, data)?;
+        Self::from_voxels(dims, spacing, VoxelSlice::F32(data), [0.0, 1.0])
+    }
+    /// Borrows stored values as a volume (same checks as [`Volume::from_voxels`]).
+    pub fn from_voxels(
+        dims: [usize; 3],
+        spacing: [f64; 3],
+        voxels: VoxelSlice<'a>,
+        window: [f64; 2],
+    ) -> Result<Self> {
+        check(dims, spacing, voxels, window)?;
         Ok(VolumeView {
             dims,
             spacing,
-            data,
+            voxels,
+            window,
         })
     }
     /// Voxel counts (nx, ny, nz).
@@ -185,9 +348,35 @@ impl<'a> VolumeView<'a> {
     pub fn spacing(&self) -> [f64; 3] {
         self.spacing
     }
-    /// The values, x fastest.
-    pub fn data(&self) -> &'a [f32] {
-        self.data
+    /// The stored values, x fastest.
+    pub fn voxels(&self) -> VoxelSlice<'a> {
+        self.voxels
+    }
+    /// The stored values the transfer function's 0 and 1 stand for.
+    pub fn window(&self) -> [f64; 2] {
+        self.window
+    }
+    /// The map from an (interpolated) stored value to its LUT position.
+    pub(crate) fn lut_map(&self) -> LutMap {
+        LutMap::of_window(self.window)
+    }
+    /// The values normalised by the window, (v − low)/(high − low), as f32 (not clamped:
+    /// interpolating them and clamping the LUT index is what the CPU renderers do); borrowed
+    /// when the volume is f32 with window [0, 1]. For backends that take normalised floats.
+    pub fn normalised(&self) -> std::borrow::Cow<'a, [f32]> {
+        use std::borrow::Cow;
+        let [lo, hi] = self.window;
+        if let (VoxelSlice::F32(d), true) = (self.voxels, self.window == [0.0, 1.0]) {
+            return Cow::Borrowed(d);
+        }
+        let s = 1.0 / (hi - lo);
+        let v = self.voxels;
+        Cow::Owned(
+            (0..v.len())
+                .into_par_iter()
+                .map(|i| ((v.get(i) as f64 - lo) * s) as f32)
+                .collect(),
+        )
     }
     /// Half the box's side along each axis, in world units.
     pub fn half_extent(&self) -> [f64; 3] {
@@ -206,13 +395,13 @@ impl<'a> VolumeView<'a> {
     pub fn to_index(&self, p: [f64; 3]) -> [f64; 3] {
         [0, 1, 2].map(|a| p[a] / self.spacing[a] + 0.5 * (self.dims[a] - 1) as f64)
     }
-    /// Value at voxel (i, j, k).
+    /// Stored value at voxel (i, j, k), as f32.
     #[inline]
     pub fn voxel(&self, i: usize, j: usize, k: usize) -> f32 {
-        self.data[(k * self.dims[1] + j) * self.dims[0] + i]
+        self.voxels.get((k * self.dims[1] + j) * self.dims[0] + i)
     }
-    /// Trilinear interpolation at continuous voxel index `u`; `None` outside the box of the
-    /// voxel centres ([0, n − 1] on every axis).
+    /// Trilinear interpolation of the stored values at continuous voxel index `u`; `None`
+    /// outside the box of the voxel centres ([0, n − 1] on every axis).
     #[inline]
     pub fn sample_index(&self, u: [f32; 3]) -> Option<f32> {
         for a in 0..3 {
@@ -253,13 +442,50 @@ impl<'a> VolumeView<'a> {
         (c, t)
     }
 
-    /// Trilinear interpolation in cell `c` (from [`cell`](Self::cell)) at fractions `t`.
+    /// Trilinear interpolation of the stored values in cell `c` (from [`cell`](Self::cell))
+    /// at fractions `t`.
     #[inline(always)]
     pub(crate) fn interpolate(&self, c: [usize; 3], t: [f32; 3]) -> f32 {
         let [nx, ny, _] = self.dims;
-        // SAFETY (of the call): the view's length is nx·ny·nz (checked at construction) and
+        // SAFETY (of the calls): the view's length is nx·ny·nz (checked at construction) and
         // `cell` keeps c[a] ≤ n_a − 2 on every axis.
-        unsafe { trilinear(self.data, nx, nx * ny, c, t) }
+        unsafe {
+            match self.voxels {
+                VoxelSlice::U8(d) => trilinear(d, nx, nx * ny, c, t),
+                VoxelSlice::U16(d) => trilinear(d, nx, nx * ny, c, t),
+                VoxelSlice::I16(d) => trilinear(d, nx, nx * ny, c, t),
+                VoxelSlice::F32(d) => trilinear(d, nx, nx * ny, c, t),
+            }
+        }
+    }
+}
+
+/// A stored voxel type: its value as f32 is exact.
+pub(crate) trait Voxel: Copy {
+    fn to_f32(self) -> f32;
+}
+impl Voxel for u8 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+}
+impl Voxel for u16 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+}
+impl Voxel for i16 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+}
+impl Voxel for f32 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self
     }
 }
 
@@ -270,8 +496,8 @@ impl<'a> VolumeView<'a> {
 /// Cell `c` and its far corner must lie in `data`: c[2]·nxy + c[1]·nx + c[0] + nxy + nx + 1 <
 /// data.len() (true when c[a] ≤ n_a − 2 on every axis of an nx × ny × nz volume).
 #[inline(always)]
-pub(crate) unsafe fn trilinear(
-    data: &[f32],
+pub(crate) unsafe fn trilinear<T: Voxel>(
+    data: &[T],
     nx: usize,
     nxy: usize,
     c: [usize; 3],
@@ -281,7 +507,7 @@ pub(crate) unsafe fn trilinear(
     let b2 = b + nxy;
     debug_assert!(b2 + nx + 1 < data.len());
     // SAFETY: every index is at most b2 + nx + 1, in bounds by the caller's contract.
-    let at = |i: usize| unsafe { *data.get_unchecked(i) };
+    let at = |i: usize| unsafe { data.get_unchecked(i).to_f32() };
     let (c000, c100, c010, c110) = (at(b), at(b + 1), at(b + nx), at(b + nx + 1));
     let (c001, c101, c011, c111) = (at(b2), at(b2 + 1), at(b2 + nx), at(b2 + nx + 1));
     let [tx, ty, tz] = t;

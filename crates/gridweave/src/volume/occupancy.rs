@@ -1,16 +1,16 @@
 //! Empty-space skipping: which blocks of the volume can give a sample any opacity under a
 //! transfer function. Skipping the others changes nothing: a sample of opacity 0 (and so of
 //! premultiplied colour 0) leaves the composite exactly as it was.
-use super::tf::lut_index;
-use super::VolumeView;
+use super::tf::LutMap;
+use super::{VolumeView, Voxel, VoxelSlice};
 use rayon::prelude::*;
 
 /// log2 of the block side in voxels.
 const SHIFT: usize = 3;
 const BLOCK: usize = 1 << SHIFT;
 
-/// Per-block value range of a volume (over the voxels a trilinear cell of the block touches):
-/// what empty-space skipping needs. Computing it reads the whole volume once; callers that render
+/// Per-block range of a volume's stored values (over the voxels a trilinear cell of the block
+/// touches): what empty-space skipping needs. Computing it reads the whole volume once; callers that render
 /// one volume many times keep it and pass it to [`render_with`](super::render_with).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BlockRanges {
@@ -22,8 +22,18 @@ impl BlockRanges {
     /// Min and max of each block of 8³ cells, including the voxels on its far faces, so every
     /// trilinear sample whose cell lies in the block is inside the block's range.
     pub fn new(vol: &VolumeView<'_>) -> Self {
-        let [nx, ny, nz] = vol.dims();
-        let blocks = Self::block_dims(vol.dims());
+        match vol.voxels() {
+            VoxelSlice::U8(d) => Self::of(vol.dims(), d),
+            VoxelSlice::U16(d) => Self::of(vol.dims(), d),
+            VoxelSlice::I16(d) => Self::of(vol.dims(), d),
+            VoxelSlice::F32(d) => Self::of(vol.dims(), d),
+        }
+    }
+
+    /// [`BlockRanges::new`] of the stored values `data` of a `dims` volume.
+    fn of<T: Voxel + Sync>(dims: [usize; 3], data: &[T]) -> Self {
+        let [nx, ny, nz] = dims;
+        let blocks = Self::block_dims(dims);
         let [bx_n, by_n, bz_n] = blocks;
         // pass 1, one read of the data: per voxel row, the range of each x block
         let mut rows = vec![(f32::INFINITY, f32::NEG_INFINITY); nz * ny * bx_n];
@@ -31,13 +41,15 @@ impl BlockRanges {
             .enumerate()
             .for_each(|(z, out)| {
                 for y in 0..ny {
-                    let row = &vol.data[(z * ny + y) * nx..(z * ny + y + 1) * nx];
+                    let row = &data[(z * ny + y) * nx..(z * ny + y + 1) * nx];
                     for bx in 0..bx_n {
                         let x0 = bx * BLOCK;
                         let x1 = ((bx + 1) * BLOCK).min(nx - 1);
                         let cells = &row[x0..=x1];
-                        let lo = cells.iter().fold(f32::INFINITY, |m, &v| m.min(v));
-                        let hi = cells.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v));
+                        let lo = cells.iter().fold(f32::INFINITY, |m, &v| m.min(v.to_f32()));
+                        let hi = cells
+                            .iter()
+                            .fold(f32::NEG_INFINITY, |m, &v| m.max(v.to_f32()));
                         out[y * bx_n + bx] = (lo, hi);
                     }
                 }
@@ -67,7 +79,7 @@ impl BlockRanges {
     pub fn block_dims(dims: [usize; 3]) -> [usize; 3] {
         dims.map(|n| n.saturating_sub(1).div_ceil(BLOCK).max(1))
     }
-    /// The (min, max) of each block, x fastest.
+    /// The (min, max) stored value of each block, x fastest.
     pub fn ranges(&self) -> &[(f32, f32)] {
         &self.range
     }
@@ -106,8 +118,9 @@ impl BlockRanges {
         }
     }
 
-    /// Which blocks can be visible given the opacity of each LUT entry (`alpha[i] > 0`).
-    pub(crate) fn occupancy(&self, alpha: impl Fn(usize) -> f32) -> Occupancy {
+    /// Which blocks can be visible given the opacity of each LUT entry (`alpha[i] > 0`), the
+    /// ranges mapped to LUT indices by `map` (the volume's, as the samples are).
+    pub(crate) fn occupancy(&self, map: LutMap, alpha: impl Fn(usize) -> f32) -> Occupancy {
         // prefix count of LUT entries with non-zero opacity
         let n = super::tf::LUT_SIZE;
         let mut prefix = vec![0u32; n + 1];
@@ -118,7 +131,7 @@ impl BlockRanges {
             .range
             .iter()
             .map(|&(lo, hi)| {
-                let (a, b) = (lut_index(lo), lut_index(hi));
+                let (a, b) = (map.index(lo), map.index(hi));
                 if prefix[b + 1] > prefix[a] {
                     u32::MAX
                 } else {

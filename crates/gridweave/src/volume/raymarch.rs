@@ -70,7 +70,7 @@ impl<'a> RayMarcher<'a> {
         let geo = Geometry::new(vol, camera, planes)?;
         let step = geo.delta;
         let lut = tf.lut(step / vol.min_spacing());
-        let occ = ranges.occupancy(|i| lut[i][3]);
+        let occ = ranges.occupancy(vol.lut_map(), |i| lut[i][3]);
         let mut geo = geo;
         geo.clip = occ.visible_box(vol.dims());
         Ok(RayMarcher {

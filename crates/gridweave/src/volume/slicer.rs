@@ -65,9 +65,9 @@ impl<'a> Slicer<'a> {
             Projection::Perspective { .. } => (Vec::new(), tf.extinction_lut()),
         };
         let occ = if lut.is_empty() {
-            ranges.occupancy(|i| ext[i][3])
+            ranges.occupancy(vol.lut_map(), |i| ext[i][3])
         } else {
-            ranges.occupancy(|i| lut[i][3])
+            ranges.occupancy(vol.lut_map(), |i| lut[i][3])
         };
         let mut geo = geo;
         geo.clip = occ.visible_box(vol.dims());

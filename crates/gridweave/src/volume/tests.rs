@@ -351,7 +351,10 @@ fn synthetic_volumes() {
     assert_eq!(ml.dims(), [41, 41, 41]);
     // at the centre r = 0: ρ = (1 + α·2) / (2(1 + α)) = 0.6
     assert!((ml.view().voxel(20, 20, 20) - 0.6).abs() < 1e-6);
-    assert!(ml.data().iter().all(|v| (0.0..=1.0).contains(v)));
+    let VoxelSlice::F32(d) = ml.voxels() else {
+        panic!("synthetic volumes are float32")
+    };
+    assert!(d.iter().all(|v| (0.0..=1.0).contains(v)));
     let ph = phantom(65).unwrap();
     let v = ph.view();
     assert_eq!(v.voxel(0, 0, 0), 0.0); // air
@@ -370,7 +373,7 @@ fn occupancy_never_hides_a_visible_sample() {
     let vol = marschner_lobb(29).unwrap();
     let view = vol.view();
     let lut = TransferFunction::preset("mlobb").unwrap().lut(1.0);
-    let occ = BlockRanges::new(&view).occupancy(|i| lut[i][3]);
+    let occ = BlockRanges::new(&view).occupancy(view.lut_map(), |i| lut[i][3]);
     assert!(
         occ.fraction() > 0.05 && occ.fraction() < 0.95,
         "{}",
@@ -427,7 +430,12 @@ fn empty_space_skipping_is_exact() {
     }
     // the phantom's air is skipped: the visible blocks are a strict subset
     let lut = tf.lut(1.0);
-    assert!(BlockRanges::new(&v).occupancy(|i| lut[i][3]).fraction() < 0.9);
+    assert!(
+        BlockRanges::new(&v)
+            .occupancy(v.lut_map(), |i| lut[i][3])
+            .fraction()
+            < 0.9
+    );
     assert!(BlockRanges::from_ranges(v.dims(), vec![(0.0, 1.0); 3]).is_err());
 }
 

@@ -160,10 +160,46 @@ impl TransferFunction {
     }
 }
 
-/// Index of value `v` in a lookup table (nearest entry; values outside [0, 1] clamp).
+/// The affine map from an interpolated stored value to its position in a lookup table:
+/// position = v·scale + offset, with scale = (LUT_SIZE − 1)/(high − low) and offset =
+/// ½ − low·scale for the volume's window (low, high), so that the nearest entry is the
+/// truncation of the position. Interpolating stored values and then mapping them equals
+/// interpolating the normalised values (the map is affine) up to f32 rounding. The window
+/// [0, 1] gives scale LUT_SIZE − 1 and offset ½ exactly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct LutMap {
+    pub(crate) scale: f32,
+    pub(crate) offset: f32,
+}
+
+impl LutMap {
+    /// The map of window (low, high) (checked by the volume: finite, low < high).
+    pub(crate) fn of_window([lo, hi]: [f64; 2]) -> Self {
+        let scale = (LUT_SIZE - 1) as f64 / (hi - lo);
+        LutMap {
+            scale: scale as f32,
+            offset: (0.5 - lo * scale) as f32,
+        }
+    }
+    /// Index of (interpolated stored) value `v`: the nearest entry; values outside the
+    /// window clamp to the end entries. Monotone in `v` (f32 rounding is), so a block's
+    /// value range maps to the index range of its samples.
+    #[inline(always)]
+    pub(crate) fn index(&self, v: f32) -> usize {
+        lut_slot(v * self.scale + self.offset)
+    }
+}
+
+/// Index of value `v` in [0, 1] in a lookup table (nearest entry; values outside [0, 1] clamp).
+#[cfg(test)]
 #[inline(always)]
 pub(crate) fn lut_index(v: f32) -> usize {
-    let x = v * (LUT_SIZE - 1) as f32 + 0.5;
+    LutMap::of_window([0.0, 1.0]).index(v)
+}
+
+/// The entry at LUT position `x` (truncated; clamped into the table).
+#[inline(always)]
+pub(crate) fn lut_slot(x: f32) -> usize {
     // comparisons instead of max/min: NaN (never produced by finite volumes) maps to 0
     let x = if x > 0.0 { x } else { 0.0 };
     let x = if x < (LUT_SIZE - 1) as f32 {
