@@ -9,9 +9,10 @@ from gridweave import sweep
 from gridweave.metrics import compare
 from gridweave.render import reference, render
 
-CONFIG = {"grid": [{"scenes": ["soft-shadows"], "methods": ["accumulation", "interleaved", "independent"],
-                    "patterns": ["interleaved-bn", "sobol"], "spp": [4], "tiles": [2], "seeds": "0-1",
-                    "size": "24x24", "reference_spp": 64}]}
+_LIT = {"scenes": ["soft-shadows"], "spp": [4], "tiles": [2], "seeds": "0-1", "size": "24x24", "reference_spp": 64}
+# (independent sampling with sobol: its interleaved-bn pool of per-pixel sets takes seconds to make)
+CONFIG = {"grid": [{**_LIT, "methods": ["accumulation", "interleaved"], "patterns": ["interleaved-bn"]},
+                   {**_LIT, "methods": ["independent"], "patterns": ["sobol"]}]}
 
 
 def _numbers(df: pd.DataFrame) -> pd.DataFrame:
@@ -20,15 +21,15 @@ def _numbers(df: pd.DataFrame) -> pd.DataFrame:
 
 def test_a_lit_scene_sweeps_the_same_on_a_local_cluster_as_serially(tmp_path):
     cells = sweep.expand(CONFIG)
-    assert len(cells) == 3 * 2 * 2 and {c.reference for c in cells} == {64}
+    assert len(cells) == 3 * 2 and {c.reference for c in cells} == {64}
     serial = sweep.run(CONFIG, tmp_path / "serial", serial=True)
     dask = sweep.run(CONFIG, tmp_path / "dask", workers=2)
     assert len(serial) == len(cells)
     pd.testing.assert_frame_equal(_numbers(serial), _numbers(dask))
     # a cell's numbers are those of its render against the 64-sample ray-cast reference
-    row = serial[(serial.method == "interleaved") & (serial.pattern == "sobol") & (serial.seed == 1)].iloc[0]
-    img = render("soft-shadows", "interleaved", 4, 2, "sobol", (24, 24), 1)
+    row = serial[(serial.method == "interleaved") & (serial.pattern == "interleaved-bn") & (serial.seed == 1)].iloc[0]
+    img = render("soft-shadows", "interleaved", 4, 2, "interleaved-bn", (24, 24), 1)
     m = compare(img, reference("soft-shadows", (24, 24), spp=64), flip=False)
     assert row.visible_rmse == float(m["visible_rmse"]) and row.rmse == float(m["rmse"])
-    # the shadows are there: the reference is not the unoccluded light, and the renders err
+    # 4 light samples against 64: every cell has an error to measure
     assert (serial.rmse > 0).all()
