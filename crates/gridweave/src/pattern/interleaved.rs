@@ -46,7 +46,7 @@ const MAX_SHIFT: f64 = 2.0;
 /// Share of the moving edges that move far, and their largest shift per dimension, in pixels:
 /// wide penumbrae, long motions and strong defocus, where neighbouring pixels see nearly the
 /// same integrand and their errors cancel only when their samples in those dimensions are
-/// stratified together.
+/// stratified together (tiles of more than one pixel).
 const WIDE: (f64, f64) = (0.25, 16.0);
 /// Points of the quadrature of a moving edge's exact pixel value.
 const SHIFT_POINTS: u64 = 256;
@@ -272,7 +272,9 @@ impl Search {
             let n = [theta.cos(), theta.sin()];
             let centre = [rng.next_f64(), rng.next_f64()];
             let mut shift = [0.0f64; MOVING_DIMS];
-            let reach = if moving > 0 && rng.next_f64() < wide.0 {
+            // (a one-pixel tile has no neighbours to stratify with: no wide edges, whose
+            // many crossings would make its search several times slower for nothing)
+            let reach = if cx * cy > 1 && moving > 0 && rng.next_f64() < wide.0 {
                 wide.1
             } else {
                 MAX_SHIFT
