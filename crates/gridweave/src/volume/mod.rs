@@ -521,4 +521,6 @@ pub(crate) unsafe fn trilinear<T: Voxel>(
 }
 
 #[cfg(test)]
+mod stored_tests;
+#[cfg(test)]
 mod tests;
