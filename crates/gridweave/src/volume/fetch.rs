@@ -157,12 +157,38 @@ impl<'a> Fetch<'a> {
         // the x-pairs (v[x], v[x + 1]) of the cell's four rows; `cells` keeps c[a] ≤ n_a − 2
         // on every axis and the view holds nx·ny·nz values (asserted in `new`), so every
         // corner index, at most b + nxy + nx + 1, is in bounds
-        let rows = [0, nx, nxy, nxy + nx];
+        let (r0, r1, r2, r3) = (0, nx, nxy, nxy + nx);
         let p = match self.voxels {
-            VoxelSlice::F32(d) => rows.map(|r| (gather(d, &b, r), gather(d, &b, r + 1))),
-            VoxelSlice::U16(d) => rows.map(|r| pairs_16(d, &b, r, |h| h as i32)),
-            VoxelSlice::I16(d) => rows.map(|r| pairs_16(d, &b, r, |h| h as i16 as i32)),
-            VoxelSlice::U8(d) => rows.map(|r| pairs_8(d, &b, r)),
+            VoxelSlice::F32(d) => [
+                (gather(d, &b, r0), gather(d, &b, r0 + 1)),
+                (gather(d, &b, r1), gather(d, &b, r1 + 1)),
+                (gather(d, &b, r2), gather(d, &b, r2 + 1)),
+                (gather(d, &b, r3), gather(d, &b, r3 + 1)),
+            ],
+            VoxelSlice::U16(d) => {
+                let w = |h: u16| h as i32;
+                [
+                    pairs_16(d, &b, r0, w),
+                    pairs_16(d, &b, r1, w),
+                    pairs_16(d, &b, r2, w),
+                    pairs_16(d, &b, r3, w),
+                ]
+            }
+            VoxelSlice::I16(d) => {
+                let w = |h: u16| h as i16 as i32;
+                [
+                    pairs_16(d, &b, r0, w),
+                    pairs_16(d, &b, r1, w),
+                    pairs_16(d, &b, r2, w),
+                    pairs_16(d, &b, r3, w),
+                ]
+            }
+            VoxelSlice::U8(d) => [
+                pairs_8(d, &b, r0),
+                pairs_8(d, &b, r1),
+                pairs_8(d, &b, r2),
+                pairs_8(d, &b, r3),
+            ],
         };
         let lerp = |p: &[f32; L], q: &[f32; L], t: &[f32; L]| -> [f32; L] {
             let mut v = [0f32; L];
