@@ -165,23 +165,31 @@ impl<'a> Fetch<'a> {
                 (gather(d, &b, r2), gather(d, &b, r2 + 1)),
                 (gather(d, &b, r3), gather(d, &b, r3 + 1)),
             ],
-            VoxelSlice::U16(d) => {
-                let w = |h: u16| h as i32;
-                [
-                    pairs_16(d, &b, r0, w),
-                    pairs_16(d, &b, r1, w),
-                    pairs_16(d, &b, r2, w),
-                    pairs_16(d, &b, r3, w),
-                ]
-            }
-            VoxelSlice::I16(d) => {
-                let w = |h: u16| h as i16 as i32;
-                [
-                    pairs_16(d, &b, r0, w),
-                    pairs_16(d, &b, r1, w),
-                    pairs_16(d, &b, r2, w),
-                    pairs_16(d, &b, r3, w),
-                ]
+            VoxelSlice::U16(_) | VoxelSlice::I16(_) => {
+                // one gather site for both 16-bit types (the widening differs)
+                let (d, signed) = match self.voxels {
+                    VoxelSlice::I16(d) => {
+                        // SAFETY: i16 and u16 have the same size and alignment and every bit
+                        // pattern is valid for both: the same memory read as u16
+                        let u = unsafe {
+                            std::slice::from_raw_parts(d.as_ptr().cast::<u16>(), d.len())
+                        };
+                        (u, true)
+                    }
+                    VoxelSlice::U16(d) => (d, false),
+                    _ => unreachable!("a 16-bit type"),
+                };
+                let w = [
+                    words_16(d, &b, r0),
+                    words_16(d, &b, r1),
+                    words_16(d, &b, r2),
+                    words_16(d, &b, r3),
+                ];
+                if signed {
+                    w.map(|w| widen_i16(&w))
+                } else {
+                    w.map(|w| widen_u16(&w))
+                }
             }
             VoxelSlice::U8(d) => [
                 pairs_8(d, &b, r0),
@@ -214,24 +222,30 @@ impl<'a> Fetch<'a> {
         let mut i = [0i32; L];
         for l in 0..L {
             // lut_slot is at most LUT_SIZE − 1 (a power of two): the mask changes nothing
-            // and lets the compiler drop the bounds check
-            i[l] = (lut_slot(v[l] * scale + offset) & (LUT_SIZE - 1)) as i32;
+            // and lets the compiler drop the bounds check; entry i starts at 4i of the flat
+            // table
+            i[l] = 4 * (lut_slot(v[l] * scale + offset) & (LUT_SIZE - 1)) as i32;
         }
-        // one gather per channel from the flat table (entry i's channel ch at 4i + ch)
+        // one gather per channel: the same indices from the channel's own start (with the
+        // channel in the index, LLVM gathered two channels and read the others lane by lane)
         #[inline(always)]
-        fn channel<const L: usize>(flat: &[f32], i: &[i32; L], ch: i32) -> [f32; L] {
+        fn channel<const L: usize>(from: &[f32], i: &[i32; L]) -> [f32; L] {
             let mut s = [0f32; L];
             for l in 0..L {
-                debug_assert!(((4 * i[l] + ch) as usize) < flat.len());
-                // SAFETY: i[l] < LUT_SIZE, so 4·i[l] + ch < 4·LUT_SIZE = flat.len() (and
-                // fits an i32)
-                s[l] = unsafe { *flat.get_unchecked((4 * i[l] + ch) as usize) };
+                debug_assert!((i[l] as usize) < from.len());
+                // SAFETY: i[l] ≤ 4·(LUT_SIZE − 1) and `from` is the flat table from channel
+                // ch ≤ 3 on: 4·LUT_SIZE − ch ≥ 4·LUT_SIZE − 3 > i[l] values
+                s[l] = unsafe { *from.get_unchecked(i[l] as usize) };
             }
             s
         }
         let flat = self.lut.as_flattened();
-        let channel = |ch| channel(flat, &i, ch);
-        [channel(0), channel(1), channel(2), channel(3)]
+        [
+            channel(flat, &i),
+            channel(&flat[1..], &i),
+            channel(&flat[2..], &i),
+            channel(&flat[3..], &i),
+        ]
     }
 }
 
@@ -251,35 +265,54 @@ fn gather<const L: usize>(d: &[f32], b: &[u32; L], r: u32) -> [f32; L] {
     v
 }
 
-/// The 16-bit pairs (v[i], v[i + 1]) at i = b[l] + r in every lane, each by one 32-bit read
-/// at v[i]'s address, widened by `wide` (zero or sign extension of the raw bits).
+/// The 32-bit words at the addresses of the 16-bit values i = b[l] + r in every lane: each
+/// holds the pair (v[i], v[i + 1]).
 ///
 /// Every index b[l] + r + 1 must be below `d.len()` (and below 2^31).
 #[inline(always)]
-fn pairs_16<T: Copy, const L: usize>(
-    d: &[T],
-    b: &[u32; L],
-    r: u32,
-    wide: impl Fn(u16) -> i32,
-) -> ([f32; L], [f32; L]) {
-    debug_assert!(std::mem::size_of::<T>() == 2);
-    let (mut v0, mut v1) = ([0f32; L], [0f32; L]);
+fn words_16<const L: usize>(d: &[u16], b: &[u32; L], r: u32) -> [u32; L] {
+    let mut w = [0u32; L];
     for l in 0..L {
         let i = (b[l] + r) as i32 as usize;
         debug_assert!(i + 1 < d.len());
-        // SAFETY: T is 2 bytes and i + 1 < d.len() (the caller's contract: the cell's far x
+        // SAFETY: i + 1 < d.len() (the caller's contract: the cell's far x
         // corner is in the volume), so the 4 bytes from element i are elements i and i + 1,
         // inside `d`; the read is unaligned (a 2-byte element's address).
-        let w = unsafe { d.as_ptr().add(i).cast::<u32>().read_unaligned() };
-        // element i is the half at the lower address
-        let (lo, hi) = if cfg!(target_endian = "little") {
-            (w as u16, (w >> 16) as u16)
-        } else {
-            ((w >> 16) as u16, w as u16)
-        };
-        // 16-bit values are exact in f32
-        v0[l] = wide(lo) as f32;
-        v1[l] = wide(hi) as f32;
+        w[l] = unsafe { d.as_ptr().add(i).cast::<u32>().read_unaligned() };
+    }
+    w
+}
+
+/// The halves of 32-bit words as the pair (v[i], v[i + 1]): v[i] at the lower address.
+#[inline(always)]
+fn halves(w: u32) -> (u32, u32) {
+    if cfg!(target_endian = "little") {
+        (w & 0xffff, w >> 16)
+    } else {
+        (w >> 16, w & 0xffff)
+    }
+}
+
+/// Pairs of u16 values from [`words_16`] as f32 (exact).
+#[inline(always)]
+fn widen_u16<const L: usize>(w: &[u32; L]) -> ([f32; L], [f32; L]) {
+    let (mut v0, mut v1) = ([0f32; L], [0f32; L]);
+    for l in 0..L {
+        let (lo, hi) = halves(w[l]);
+        v0[l] = lo as i32 as f32;
+        v1[l] = hi as i32 as f32;
+    }
+    (v0, v1)
+}
+
+/// Pairs of i16 values from [`words_16`] as f32 (exact; sign-extended).
+#[inline(always)]
+fn widen_i16<const L: usize>(w: &[u32; L]) -> ([f32; L], [f32; L]) {
+    let (mut v0, mut v1) = ([0f32; L], [0f32; L]);
+    for l in 0..L {
+        let (lo, hi) = halves(w[l]);
+        v0[l] = (lo as u16 as i16) as f32;
+        v1[l] = (hi as u16 as i16) as f32;
     }
     (v0, v1)
 }
