@@ -185,10 +185,21 @@ impl<'a> Fetch<'a> {
                     words_16(d, &b, r2),
                     words_16(d, &b, r3),
                 ];
+                // (written out: through array::map the lane loops were not vectorised)
                 if signed {
-                    w.map(|w| widen_i16(&w))
+                    [
+                        widen_i16(&w[0]),
+                        widen_i16(&w[1]),
+                        widen_i16(&w[2]),
+                        widen_i16(&w[3]),
+                    ]
                 } else {
-                    w.map(|w| widen_u16(&w))
+                    [
+                        widen_u16(&w[0]),
+                        widen_u16(&w[1]),
+                        widen_u16(&w[2]),
+                        widen_u16(&w[3]),
+                    ]
                 }
             }
             VoxelSlice::U8(d) => [
