@@ -231,6 +231,49 @@ def test_volume_values_are_read_only_without_freezing_the_callers_array():
     assert v.block_ranges().shape == (1, 2)
 
 
+def test_stored_types_pass_through_and_others_convert_once():
+    rng = np.random.default_rng(5)
+    for dt in (np.uint8, np.uint16, np.int16, np.float32):
+        a = rng.integers(0, 200, (3, 4, 5)).astype(dt)
+        v = gv.Volume.from_array(a)
+        assert v.data.dtype == dt and np.array_equal(v.data, a) and v.window == (a.min(), a.max())
+        assert v.nbytes == a.nbytes
+    big = gv.Volume.from_array(np.zeros((2, 2, 2), ">u2") + 7, window=(0, 14))  # big-endian: native order
+    assert big.data.dtype == np.dtype("=u2") and big.normalised().ravel().tolist() == [0.5] * 8
+    assert gv.Volume.from_array(np.arange(8, dtype=np.int8).reshape(2, 2, 2) - 4).data.dtype == np.int16
+    f64 = np.linspace(-2.0, 6.0, 24).reshape(2, 3, 4)
+    v = gv.Volume.from_array(f64)
+    assert v.data.dtype == np.float32 and np.array_equal(v.data, f64.astype(np.float32))
+    img = gv.render_volume(v, tf="phantom", planes=8, size=(8, 8))
+    assert img.shape == (8, 8, 4)
+    for bad in (np.zeros((2, 2, 2), bool), np.zeros((2, 2, 2), np.complex64)):
+        with pytest.raises(FormatError, match="integers or floats"):
+            gv.Volume.from_array(bad)
+        with pytest.raises(FormatError, match="integers or floats"):
+            gv.Volume(bad)
+    with pytest.raises(UsageError, match="3-D"):
+        gv.Volume.from_array(np.zeros((2, 2), np.uint16))
+    nan = np.zeros((2, 2, 2), np.float32)
+    nan[1, 0, 1] = np.nan
+    with pytest.raises(FormatError, match=r"voxel \(1, 0, 1\) is NaN"):
+        gv.Volume(nan)  # the native copy is checked once, at construction
+
+
+def test_the_native_copy_cannot_be_changed_and_follows_assignments():
+    v = gv.Volume.from_array(np.arange(27, dtype=np.uint16).reshape(3, 3, 3))
+    with pytest.raises(ValueError):
+        v.data.flags.writeable = True  # NumPy refuses: the base has no writable buffer
+    with pytest.raises(ValueError):
+        np.copyto(v.data, 0)
+    before = gv.render_volume(v, tf="phantom", planes=16, size=(8, 8))
+    v.window = (0.0, 13.0)  # a new window: a new copy and new block ranges
+    assert v.block_ranges().tolist() == [[0.0, 26.0]]
+    after = gv.render_volume(v, tf="phantom", planes=16, size=(8, 8))
+    assert not np.array_equal(before, after)
+    v.data = np.full((3, 3, 3), 26, np.uint16)
+    assert v.data.dtype == np.uint16 and not v.data.flags.writeable and v.block_ranges().tolist() == [[26.0, 26.0]]
+
+
 def test_window_and_builtins():
     v = gv.Volume.from_array(np.arange(8, dtype=np.int16).reshape(2, 2, 2) * 100, window=(100, 500))
     assert v.data.dtype == np.int16 and v.window == (100, 500)

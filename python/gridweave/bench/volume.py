@@ -100,7 +100,8 @@ def _vtk_setup(vol: gv.Volume, tf: np.ndarray, cam: dict[str, Any], size: tuple[
     img.SetDimensions(nx, ny, nz)
     img.SetSpacing(*sp)
     img.SetOrigin(*[-(n - 1) / 2 * s for n, s in zip(vol.dims, sp, strict=True)])
-    arr = numpy_support.numpy_to_vtk(np.ascontiguousarray(vol.data).ravel(), deep=1, array_type=vtk.VTK_FLOAT)
+    # VTK gets the window-normalised values as float32 (our transfer function's [0, 1])
+    arr = numpy_support.numpy_to_vtk(vol.normalised().ravel(), deep=1, array_type=vtk.VTK_FLOAT)
     img.GetPointData().SetScalars(arr)
     ctf, otf = vtk.vtkColorTransferFunction(), vtk.vtkPiecewiseFunction()
     for v, r, g, b, a in tf:
@@ -225,7 +226,10 @@ def memory_bench(quick: bool) -> dict[str, Any]:
         raw = Path(d) / f"v_{n}x{n}x{n}_uint8.raw"
         rng = np.random.default_rng(0)
         (rng.integers(0, 256, size=n**3, dtype=np.uint8)).tofile(raw)
-        for label, path in (("built-in phantom", "-"), ("uint8 raw file", str(raw))):
+        raw16 = Path(d) / f"v_{n}x{n}x{n}_uint16.raw"
+        (rng.integers(0, 4096, size=n**3, dtype=np.uint16)).tofile(raw16)
+        for label, path in (("built-in phantom", "-"), ("uint8 raw file", str(raw)),
+                            ("uint16 raw file", str(raw16))):
             r = subprocess.run([sys.executable, "-c", _RSS_CHILD, str(n), path], capture_output=True, text=True,
                                check=True, env={**os.environ, "PYTHONWARNINGS": "ignore"})
             base, loaded, peak, vbytes = (int(v) for v in r.stdout.split())
