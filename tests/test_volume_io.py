@@ -270,6 +270,11 @@ def test_the_native_copy_cannot_be_changed_and_follows_assignments():
     assert v.block_ranges().tolist() == [[0.0, 26.0]]
     after = gv.render_volume(v, tf="phantom", planes=16, size=(8, 8))
     assert not np.array_equal(before, after)
+    import pickle
+
+    w = pickle.loads(pickle.dumps(v))  # what a Dask worker gets: the values, copied once more
+    assert w.data.dtype == np.uint16 and np.array_equal(w.data, v.data) and w.window == v.window
+    assert np.array_equal(gv.render_volume(w, tf="phantom", planes=16, size=(8, 8)), after)
     v.data = np.full((3, 3, 3), 26, np.uint16)
     assert v.data.dtype == np.uint16 and not v.data.flags.writeable and v.block_ranges().tolist() == [[26.0, 26.0]]
 

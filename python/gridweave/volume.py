@@ -99,6 +99,14 @@ class Volume:
         object.__setattr__(self, "data", stored.data)
         object.__setattr__(self, "_ranges", None)
 
+    def __getstate__(self) -> dict[str, Any]:
+        # the native copy does not pickle: the values travel as an array and are copied again
+        return {**self.__dict__, "_stored": None, "_ranges": None}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._store()
+
     def normalised(self) -> np.ndarray:
         """The values mapped by the window to [0, 1] (clipped), as a new float32 array: what the
         transfer function reads, for displays and for peers that take normalised floats.
