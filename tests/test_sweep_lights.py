@@ -4,8 +4,10 @@ ray-cast reference, give the same table on a Dask LocalCluster of 2 workers as i
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
 from gridweave import sweep
+from gridweave.errors import UsageError
 from gridweave.metrics import compare
 from gridweave.render import reference, render
 
@@ -33,3 +35,9 @@ def test_a_lit_scene_sweeps_the_same_on_a_local_cluster_as_serially(tmp_path):
     assert row.visible_rmse == float(m["visible_rmse"]) and row.rmse == float(m["rmse"])
     # 4 light samples against 64: every cell has an error to measure
     assert (serial.rmse > 0).all()
+
+
+def test_a_reference_of_no_samples_is_a_usage_error():
+    bad = {"grid": [{**_LIT, "methods": ["interleaved"], "reference_spp": 0}]}
+    with pytest.raises(UsageError, match="reference_spp must be at least 1"):
+        sweep.expand(bad)

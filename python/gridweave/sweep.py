@@ -156,6 +156,8 @@ def expand(config: dict[str, Any]) -> list[Cell]:
         else:
             view_s = ""
             ref = _ints(g.get("reference_spp", 0), "reference_spp")[0]
+            if "reference_spp" in g and ref < 1:
+                raise UsageError(f"grid {i + 1}: reference_spp must be at least 1, got {ref}")
             filt = str(g.get("filter", "box"))
         for name in names:
             for m in methods:

@@ -18,7 +18,9 @@
 //! A weight on Σ e_p² keeps every pixel's own error low. In more than two dimensions
 //! the edge also moves with the sample's time, lens or light coordinates (dimensions 2, 3, 4):
 //! it is shifted by Σ_j a_j (x_j − ½) pixels along its normal, a moving, defocused or
-//! penumbral edge, whose exact pixel value is its area averaged over those coordinates.
+//! penumbral edge, whose exact pixel value is its area averaged over those coordinates. A
+//! quarter of those edges move far, so that the search keeps the samples of neighbouring pixels
+//! stratified together in those dimensions, where wide penumbrae and long motions need it.
 use super::lowdisc::{directions, owen_scramble, sobol_bits, SOBOL_MAX_DIMS};
 use crate::error::{invalid, Result};
 use crate::rng::{hash4, Stream};
@@ -244,7 +246,8 @@ impl Search {
 
     /// Random straight edges, each through a random point of one pixel class in turn (so every
     /// class is the centre of as many edges), at a random angle; in more than two dimensions
-    /// each moving dimension shifts the edge with probability ½.
+    /// each moving dimension shifts the edge with probability ½ (by up to [`MAX_SHIFT`] pixels,
+    /// or [`WIDE`]'s share of the edges by up to its far shift).
     fn lay_edges(&mut self, edges: usize, wide: (f64, f64), mut rng: Stream) {
         let [cx, cy] = self.cells;
         let moving = self.dims.saturating_sub(2).min(MOVING_DIMS);
@@ -851,7 +854,7 @@ mod tests {
 
     #[test]
     fn wide_edges_keep_the_moving_dimensions_stratified_across_pixels() {
-        // held-out edges that all move far (penumbrae of a 2 x 1 light, 4-D): the search with
+        // held-out edges that all move far (wide penumbrae, 4-D as for soft shadows): the search with
         // its share of wide edges against the same search without them, which trades the
         // start's joint stratification of neighbouring pixels for lower error on narrow edges
         for (spp, m) in [(4usize, 2usize), (4, 4)] {
