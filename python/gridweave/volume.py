@@ -87,8 +87,14 @@ class Volume:
 
     def _store(self) -> None:
         """Make the native copy of ``data`` (in its stored type) with ``window``."""
-        a = storable(self.data)
         lo, hi = (float(w) for w in self.window)
+        if isinstance(self.data, _native.StoredVolume) and self.data.window == (lo, hi):
+            stored = self.data  # made natively (the built-ins): no copy
+            object.__setattr__(self, "_stored", stored)
+            object.__setattr__(self, "data", stored.data)
+            object.__setattr__(self, "_ranges", None)
+            return
+        a = storable(self.data)
         if not (np.isfinite(lo) and np.isfinite(hi)) or hi < lo:
             raise UsageError(f"a volume's window needs finite low <= high, got {lo}, {hi}")
         try:  # a constant volume's window (low == high) maps everything to 0
@@ -306,7 +312,7 @@ def builtin(name: str, n: int | None = None) -> Volume:
     n = BUILTINS[name] if n is None else int(n)
     if not 2 <= n <= 1024:
         raise UsageError(f"a built-in volume's side must be between 2 and 1024, got {n}")
-    data = _native.synthetic_volume(name, n)
+    data: Any = _native.synthetic_volume(name, n)  # a native volume: Volume keeps it, no copy
     return Volume(data, (1.0, 1.0, 1.0), f"{name}:{n}", "float32", (0.0, 1.0), (0.0, 1.0),
                   "mlobb" if name == "mlobb" else "phantom")
 

@@ -237,13 +237,10 @@ fn render_volume<'py>(
     img.into_pyarray(py).reshape([h, w, 4])
 }
 
-/// A synthetic volume by name (`mlobb`, `phantom`) of side n: (nz, ny, nx) float32 in [0, 1].
+/// A synthetic volume by name (`mlobb`, `phantom`) of side n: float32 values in [0, 1], window
+/// (0, 1), made in place (no copy).
 #[pyfunction]
-fn synthetic_volume<'py>(
-    py: Python<'py>,
-    name: &str,
-    n: i64,
-) -> PyResult<Bound<'py, PyArray3<f32>>> {
+fn synthetic_volume(py: Python<'_>, name: &str, n: i64) -> PyResult<StoredVolume> {
     let n = count("n", n, 2)?;
     let v = match name {
         "mlobb" | "marschner-lobb" => py.detach(|| volume::marschner_lobb(n)),
@@ -255,11 +252,8 @@ fn synthetic_volume<'py>(
         }
     }
     .map_err(to_py)?;
-    let [nx, ny, nz] = v.dims();
-    let Voxels::F32(d) = v.into_voxels() else {
-        unreachable!("the synthetic volumes are float32")
-    };
-    d.into_pyarray(py).reshape([nz, ny, nx])
+    let ranges = py.detach(|| BlockRanges::new(&v.view()));
+    Ok(StoredVolume { vol: v, ranges })
 }
 
 /// Control points (n, 5) of a preset transfer function.
