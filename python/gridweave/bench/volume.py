@@ -4,7 +4,9 @@
    from :data:`gridweave.bench.DATA`, else the synthetic phantom when that is absent, and the
    interleaving overhead in equivalent planes: (t_interleaved(P) - t_plain(P)) / (seconds per
    plane), seconds per plane from a least-squares line through the plain timings; from the best
-   wall times and, steadier on a shared machine, from the median process CPU times.
+   wall times and, steadier on a shared machine, from the median process CPU times. Also the same
+   for interleaved slicing with every depth offset 0 (the samples of plain slicing through the
+   class packets), which tells the cost of the packets from that of the offsets' voxel footprint.
 2. Against VTK's vtkFixedPointVolumeRayCastMapper (pip ``vtk``, a development dependency) on
    the same volume, image size, transfer function (no shading) and samples per ray (VTK's sample
    distance = our plane spacing), with as many threads as gridweave's (one per core), VTK and
@@ -66,17 +68,26 @@ def planes_bench(vol: gv.Volume, cam: dict[str, Any], quick: bool) -> dict[str, 
     ps = (15, 30, 60) if quick else (30, 60, 120, 240)
     repeat = 3 if quick else 15
     rows = []
+    # "interleaved_zero": the same classes and packets with every depth offset 0, so the same
+    # samples (and image) as plain slicing: what is left over plain slicing is the cost of the
+    # class packets, not of the voxels the offsets add to the footprint
+    cases = {"plain": {"method": "slices"}, "interleaved": {"method": "interleaved"},
+             "interleaved_zero": {"method": "interleaved", "offsets": "zero"}}
     for p in ps:
-        b = _cpu_times({m: (lambda p=p, m=m: gv.render_volume(vol, planes=p, method=m, tile=2, size=size, **cam))
-                        for m in ("slices", "interleaved")}, repeat)
-        rows.append({"planes": p, "plain_s": b["slices"][0], "interleaved_s": b["interleaved"][0],
-                     "plain_cpu_s": b["slices"][1], "interleaved_cpu_s": b["interleaved"][1]})
+        b = _cpu_times({k: (lambda p=p, kw=kw: gv.render_volume(vol, planes=p, tile=2, size=size, **kw, **cam))
+                        for k, kw in cases.items()}, repeat)
+        row: dict[str, Any] = {"planes": p}
+        for k in cases:
+            row[f"{k}_s"], row[f"{k}_cpu_s"] = b[k]
+        rows.append(row)
     res: dict[str, Any] = {"volume": vol.name, "size": list(size), "rows": rows}
     for kind, suffix in (("wall", "_s"), ("cpu", "_cpu_s")):
         slope, intercept = np.polyfit([r["planes"] for r in rows], [r["plain" + suffix] for r in rows], 1)
         key = "overhead_planes" if kind == "wall" else "overhead_planes_cpu"
         for r in rows:
             r[key] = float((r["interleaved" + suffix] - r["plain" + suffix]) / slope)
+            r[key.replace("overhead", "overhead_zero")] = float((r["interleaved_zero" + suffix]
+                                                                 - r["plain" + suffix]) / slope)
         res["seconds_per_plane" if kind == "wall" else "cpu_seconds_per_plane"] = float(slope)
         res["fixed_seconds" if kind == "wall" else "fixed_cpu_seconds"] = float(intercept)
         res["mean_" + key] = float(np.mean([r[key] for r in rows]))
