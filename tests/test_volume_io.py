@@ -34,8 +34,11 @@ def test_real_volumes_load(name, dims, dtype, spacing, vrange):
     assert v.dims == dims
     assert v.source_dtype == dtype
     assert v.spacing == pytest.approx(spacing)
-    assert v.data.dtype == np.float32 and v.data.flags.c_contiguous
-    assert v.data.min() == 0.0 and v.data.max() == 1.0
+    # the voxels stay in their stored type (native byte order); the window spans the data
+    assert v.data.dtype == np.dtype(dtype.split()[0]) and v.data.flags.c_contiguous
+    assert v.window == (v.data.min(), v.data.max())
+    n = v.normalised()
+    assert n.min() == 0.0 and n.max() == 1.0
     if vrange is not None:
         assert v.value_range == vrange
 
@@ -93,7 +96,8 @@ def test_nrrd_variants_roundtrip(tmp_path, endian, encoding, detached):
     assert sp == (0.5, 1.0, 2.0)
     v = gv.load_volume(p)
     assert v.dims == (5, 3, 4)
-    assert np.allclose(v.data, data / data.max())
+    assert v.data.dtype == np.uint16 and np.array_equal(v.data, data)  # stored, not converted
+    assert np.allclose(v.normalised(), data / data.max())
 
 
 def test_nrrd_written_by_pynrrd(tmp_path):
@@ -150,7 +154,8 @@ def test_nan_voxels_are_refused_or_zeroed(tmp_path):
     with pytest.raises(FormatError, match="1 voxels are NaN"):
         gv.load_volume(p)
     v = gv.load_volume(p, nan="zero")
-    assert v.data[1, 2, 3] == 0.0 and v.data.max() == 1.0
+    assert v.data.dtype == np.float32 and v.data[1, 2, 3] == v.window[0] == 0.0
+    assert v.normalised().max() == 1.0
     assert v.value_range == (0.0, pytest.approx(2 * 22 / 23))
 
 
@@ -194,7 +199,8 @@ def test_raw_and_numpy(tmp_path):
     p = tmp_path / "v.raw"
     p.write_bytes(data.astype(">u2").tobytes())
     v = gv.load_volume(p, dims=(5, 4, 3), dtype="uint16", byte_order="big")
-    assert np.allclose(v.data, data / data.max())
+    assert v.data.dtype == np.uint16 and np.array_equal(v.data, data)
+    assert np.allclose(v.normalised(), data / data.max())
     with pytest.raises(FormatError, match="bytes of data"):
         gv.load_volume(p, dims=(5, 4, 4), dtype="uint16")
     with pytest.raises(UsageError, match="needs dims"):
@@ -208,7 +214,7 @@ def test_raw_and_numpy(tmp_path):
     np.save(tmp_path / "a.npy", data)
     np.savez(tmp_path / "b.npz", vol=data, other=data)
     assert gv.load_volume(tmp_path / "a.npy").dims == (5, 4, 3)
-    assert gv.load_volume(tmp_path / "b.npz", key="vol", window=(0, 30)).data.max() == 1.0
+    assert gv.load_volume(tmp_path / "b.npz", key="vol", window=(0, 30)).normalised().max() == 1.0
     with pytest.raises(UsageError, match="key"):
         gv.load_volume(tmp_path / "b.npz")
     np.save(tmp_path / "c.npy", np.zeros((3, 3)))
@@ -225,9 +231,58 @@ def test_volume_values_are_read_only_without_freezing_the_callers_array():
     assert v.block_ranges().shape == (1, 2)
 
 
+def test_stored_types_pass_through_and_others_convert_once():
+    rng = np.random.default_rng(5)
+    for dt in (np.uint8, np.uint16, np.int16, np.float32):
+        a = rng.integers(0, 200, (3, 4, 5)).astype(dt)
+        v = gv.Volume.from_array(a)
+        assert v.data.dtype == dt and np.array_equal(v.data, a) and v.window == (a.min(), a.max())
+        assert v.nbytes == a.nbytes
+    big = gv.Volume.from_array(np.zeros((2, 2, 2), ">u2") + 7, window=(0, 14))  # big-endian: native order
+    assert big.data.dtype == np.dtype("=u2") and big.normalised().ravel().tolist() == [0.5] * 8
+    assert gv.Volume.from_array(np.arange(8, dtype=np.int8).reshape(2, 2, 2) - 4).data.dtype == np.int16
+    f64 = np.linspace(-2.0, 6.0, 24).reshape(2, 3, 4)
+    v = gv.Volume.from_array(f64)
+    assert v.data.dtype == np.float32 and np.array_equal(v.data, f64.astype(np.float32))
+    img = gv.render_volume(v, tf="phantom", planes=8, size=(8, 8))
+    assert img.shape == (8, 8, 4)
+    for bad in (np.zeros((2, 2, 2), bool), np.zeros((2, 2, 2), np.complex64)):
+        with pytest.raises(FormatError, match="integers or floats"):
+            gv.Volume.from_array(bad)
+        with pytest.raises(FormatError, match="integers or floats"):
+            gv.Volume(bad)
+    with pytest.raises(UsageError, match="3-D"):
+        gv.Volume.from_array(np.zeros((2, 2), np.uint16))
+    nan = np.zeros((2, 2, 2), np.float32)
+    nan[1, 0, 1] = np.nan
+    with pytest.raises(FormatError, match=r"voxel \(1, 0, 1\) is NaN"):
+        gv.Volume(nan)  # the native copy is checked once, at construction
+
+
+def test_the_native_copy_cannot_be_changed_and_follows_assignments():
+    v = gv.Volume.from_array(np.arange(27, dtype=np.uint16).reshape(3, 3, 3))
+    with pytest.raises(ValueError):
+        v.data.flags.writeable = True  # NumPy refuses: the base has no writable buffer
+    with pytest.raises(ValueError):
+        np.copyto(v.data, 0)
+    before = gv.render_volume(v, tf="phantom", planes=16, size=(8, 8))
+    v.window = (0.0, 13.0)  # a new window: a new copy and new block ranges
+    assert v.block_ranges().tolist() == [[0.0, 26.0]]
+    after = gv.render_volume(v, tf="phantom", planes=16, size=(8, 8))
+    assert not np.array_equal(before, after)
+    import pickle
+
+    w = pickle.loads(pickle.dumps(v))  # what a Dask worker gets: the values, copied once more
+    assert w.data.dtype == np.uint16 and np.array_equal(w.data, v.data) and w.window == v.window
+    assert np.array_equal(gv.render_volume(w, tf="phantom", planes=16, size=(8, 8)), after)
+    v.data = np.full((3, 3, 3), 26, np.uint16)
+    assert v.data.dtype == np.uint16 and not v.data.flags.writeable and v.block_ranges().tolist() == [[26.0, 26.0]]
+
+
 def test_window_and_builtins():
     v = gv.Volume.from_array(np.arange(8, dtype=np.int16).reshape(2, 2, 2) * 100, window=(100, 500))
-    assert v.data.ravel().tolist() == pytest.approx([0, 0, 0.25, 0.5, 0.75, 1, 1, 1])
+    assert v.data.dtype == np.int16 and v.window == (100, 500)
+    assert v.normalised().ravel().tolist() == pytest.approx([0, 0, 0.25, 0.5, 0.75, 1, 1, 1])
     with pytest.raises(UsageError):
         gv.Volume.from_array(np.zeros((2, 2, 2)), window=(5, 1))
     assert gv.load_volume("mlobb:21").dims == (21, 21, 21)
