@@ -35,26 +35,10 @@ impl BlockRanges {
         let [nx, ny, nz] = dims;
         let blocks = Self::block_dims(dims);
         let [bx_n, by_n, bz_n] = blocks;
-        // pass 1, one read of the data: per voxel row, the range of each x block
-        let mut rows = vec![(f32::INFINITY, f32::NEG_INFINITY); nz * ny * bx_n];
-        rows.par_chunks_mut(ny * bx_n)
-            .enumerate()
-            .for_each(|(z, out)| {
-                for y in 0..ny {
-                    let row = &data[(z * ny + y) * nx..(z * ny + y + 1) * nx];
-                    for bx in 0..bx_n {
-                        let x0 = bx * BLOCK;
-                        let x1 = ((bx + 1) * BLOCK).min(nx - 1);
-                        let cells = &row[x0..=x1];
-                        let lo = cells.iter().fold(f32::INFINITY, |m, &v| m.min(v.to_f32()));
-                        let hi = cells
-                            .iter()
-                            .fold(f32::NEG_INFINITY, |m, &v| m.max(v.to_f32()));
-                        out[y * bx_n + bx] = (lo, hi);
-                    }
-                }
-            });
-        // pass 2: combine the rows of each block (y and z ranges, far faces included)
+        // one pass per z block of 8 (in parallel), each reading the voxel rows of its slices
+        // and combining their x-block ranges into its blocks; the rows on block faces are read
+        // for both blocks (about 1.27× the data) instead of keeping a range per row and x block
+        // (one byte per voxel: as much as a uint8 volume)
         let mut range = vec![(f32::INFINITY, f32::NEG_INFINITY); bx_n * by_n * bz_n];
         range
             .par_chunks_mut(bx_n * by_n)
@@ -62,11 +46,16 @@ impl BlockRanges {
             .for_each(|(bz, slab)| {
                 for z in bz * BLOCK..=((bz + 1) * BLOCK).min(nz - 1) {
                     for by in 0..by_n {
+                        let out = &mut slab[by * bx_n..(by + 1) * bx_n];
                         for y in by * BLOCK..=((by + 1) * BLOCK).min(ny - 1) {
-                            let src = &rows[(z * ny + y) * bx_n..(z * ny + y + 1) * bx_n];
-                            for (r, s) in slab[by * bx_n..(by + 1) * bx_n].iter_mut().zip(src) {
-                                r.0 = r.0.min(s.0);
-                                r.1 = r.1.max(s.1);
+                            let row = &data[(z * ny + y) * nx..(z * ny + y + 1) * nx];
+                            for (bx, r) in out.iter_mut().enumerate() {
+                                let x0 = bx * BLOCK;
+                                let x1 = ((bx + 1) * BLOCK).min(nx - 1);
+                                for &v in &row[x0..=x1] {
+                                    r.0 = r.0.min(v.to_f32());
+                                    r.1 = r.1.max(v.to_f32());
+                                }
                             }
                         }
                     }

@@ -327,3 +327,27 @@ fn stored_volumes_check_their_window_and_need_no_scan() {
     let huge = vec![-3e38f32, 3e38, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
     assert!(Volume::from_voxels([2, 2, 2], [1.0; 3], Voxels::F32(huge), [0.0, 1.0]).is_err());
 }
+
+/// The block ranges are the min and max over each block's cells (far faces included), checked
+/// by brute force on a volume whose sides are no multiple of the block.
+#[test]
+fn block_ranges_are_the_extremes_of_each_blocks_cells() {
+    for (name, vol) in volumes() {
+        let v = vol.view();
+        let r = BlockRanges::new(&v);
+        let [bx, by, _] = BlockRanges::block_dims(DIMS);
+        for (i, &(lo, hi)) in r.ranges().iter().enumerate() {
+            let b = [i % bx, (i / bx) % by, i / (bx * by)];
+            let (mut want_lo, mut want_hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            for z in b[2] * 8..=((b[2] + 1) * 8).min(DIMS[2] - 1) {
+                for y in b[1] * 8..=((b[1] + 1) * 8).min(DIMS[1] - 1) {
+                    for x in b[0] * 8..=((b[0] + 1) * 8).min(DIMS[0] - 1) {
+                        want_lo = want_lo.min(v.voxel(x, y, z));
+                        want_hi = want_hi.max(v.voxel(x, y, z));
+                    }
+                }
+            }
+            assert_eq!((lo, hi), (want_lo, want_hi), "{name} block {b:?}");
+        }
+    }
+}
