@@ -246,6 +246,11 @@ def test_stored_types_pass_through_and_others_convert_once():
     assert v.data.dtype == np.float32 and np.array_equal(v.data, f64.astype(np.float32))
     img = gv.render_volume(v, tf="phantom", planes=8, size=(8, 8))
     assert img.shape == (8, 8, 4)
+    huge = np.full((2, 2, 2), -3e38, np.float32)
+    huge[1] = 3e38  # differences overflow float32: normalised once instead
+    v = gv.Volume.from_array(huge)
+    assert v.window == (0.0, 1.0) and v.meta["window"] == [pytest.approx(-3e38), pytest.approx(3e38)]
+    assert v.data.ravel().tolist() == [0.0] * 4 + [1.0] * 4
     for bad in (np.zeros((2, 2, 2), bool), np.zeros((2, 2, 2), np.complex64)):
         with pytest.raises(FormatError, match="integers or floats"):
             gv.Volume.from_array(bad)

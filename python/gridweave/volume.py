@@ -260,8 +260,8 @@ class Volume:
             if bad:  # NaN to the window's low end (0 after normalisation), in a copy
                 out = np.where(np.isfinite(out), out, np.float32(lo)).astype(np.float32)
             return cls(out, sp, name, dtype_name(dt), (lo_v, hi_v), (lo, hi), tf)
-        out = np.empty(a.shape, np.float32)
-        ft = np.float64 if wide else np.float32
+        out = np.empty(a.shape, np.float32)  # normalised in float64, slab by slab
+        ft = np.float64
         span = ft(hi - lo if hi > lo else np.inf)
         for k in range(a.shape[0]):  # slab by slab: no float64 copy of the whole volume
             with np.errstate(over="ignore", invalid="ignore"):
