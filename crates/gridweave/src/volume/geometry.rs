@@ -10,6 +10,12 @@ use crate::layout::Grid;
 use crate::watch::Watch;
 use rayon::prelude::*;
 
+/// Plane spacing, in voxels (of the smallest spacing), above which the pixel classes are
+/// rendered in packets of one class: measured on CThead at 512², a 2 × 2 tile, where P = 30
+/// (8.5 voxels) took 3 % less CPU time that way (the ray marcher 5 %) and P = 60 (4.3 voxels)
+/// and 120 as much or more.
+const ONE_CLASS_SPACING: f64 = 6.0;
+
 /// Largest number of planes (or samples per ray).
 pub const MAX_PLANES: usize = 1 << 16;
 
@@ -105,12 +111,17 @@ impl<'a> Geometry<'a> {
     }
 
     /// Renders every pixel class (each with its own depth offset) straight into its pixels of
-    /// the full image, bands of m image rows (one tile row) in parallel: the same samples as
-    /// rendering each class into its own low-resolution image and interleaving, without the
-    /// class images. A packet is a compact block of the band's pixels (16 / m columns by the
-    /// m rows: all classes of a few tiles, each lane with its class's offset), not 16 pixels
-    /// of one class spread over 16 tiles of a row, so its rays stay as close together as
-    /// those of an image without classes.
+    /// the full image, bands of m image rows (one tile row; two where the planes lie far
+    /// apart) in parallel: the same samples as rendering each class into its own
+    /// low-resolution image and interleaving, without the class images. A packet is a compact
+    /// block of the band's pixels (16 / m columns by the m rows: all classes of a few tiles,
+    /// each lane with its class's offset), not 16 pixels of one class spread over 16 tiles of
+    /// a row, so its rays stay as close together as those of an image without classes. Where
+    /// the planes lie more than [`ONE_CLASS_SPACING`] voxels apart, the classes' depths do not
+    /// share rows of voxels, and a packet is instead one class in a block of 8 × 2 tiles, its
+    /// lanes all at one depth (the m² classes of the block one after another): the lanes of
+    /// a mixed packet would gather from m² rows at every sample. Either way every lane takes
+    /// the samples of its ray alone: the images are the same.
     pub(super) fn render_classes(
         &self,
         classes: &ClassLayout,
@@ -122,9 +133,13 @@ impl<'a> Geometry<'a> {
         let grids = classes.layout().grids();
         let offsets = classes.offsets();
         let cw = (LANES / m).max(1);
+        // planes far apart: packets of one class (see above), th tile rows by tw tiles
+        let one = m > 1 && self.delta / self.vol.min_spacing() > ONE_CLASS_SPACING;
+        let th = if one { 2 } else { 1 };
+        let tw = LANES / th;
         let mut out = vec![0.0f32; w * h * 4];
         watch.add_work(h as u64);
-        out.par_chunks_mut(w * 4 * m)
+        out.par_chunks_mut(w * 4 * m * th)
             .enumerate()
             .try_for_each(|(b, band)| {
                 watch.check()?;
@@ -152,6 +167,29 @@ impl<'a> Geometry<'a> {
                         band[p * 4..p * 4 + 4].copy_from_slice(c);
                     }
                 };
+                if one {
+                    // the tiles of the band, tw at a time, each class in its own packet
+                    for x0 in (0..w).step_by(tw * m) {
+                        for k in 0..m * m {
+                            let (i, j) = (k % m, k / m);
+                            for tb in 0..th {
+                                for a in 0..tw {
+                                    let (x, r) = (x0 + a * m + i, tb * m + j);
+                                    if x >= w || r >= rows {
+                                        continue;
+                                    }
+                                    let p = grids[k].position(x / m, b * th + tb);
+                                    rays[n] = self.index_ray(p[0], p[1]);
+                                    offs[n] = offsets[k];
+                                    px[n] = r * w + x;
+                                    n += 1;
+                                }
+                            }
+                            flush(&mut n, &rays, &offs, &px);
+                        }
+                    }
+                    return watch.advance(rows as u64);
+                }
                 for x0 in (0..w).step_by(cw) {
                     for j in 0..rows {
                         for x in x0..(x0 + cw).min(w) {

@@ -258,18 +258,25 @@ fn zero_offsets_reproduce_plain_slicing_exactly() {
         assert_eq!(slicer.render_classes(&classes).unwrap(), plain, "tile {m}");
     }
     // with offsets too, the scatter equals the general interleaver
-    // (m = 11: (i + ½)/m · m is not exactly i + ½ for every i)
-    let off = depth_offsets(DepthOffsets::BlueNoise, 11, 4).unwrap();
-    let classes = ClassLayout::new(11, off, [37, 29]).unwrap();
-    let cam = Camera::new(o.view, None, o.projection, [37, 29], vol.view().radius()).unwrap();
-    let slicer = Slicer::new(vol.view(), &tf, cam.clone(), 30, Compositing::Float).unwrap();
-    let general = render_grids(classes.layout(), &slicer, Filter::Box).unwrap();
-    assert_eq!(slicer.render_classes(&classes).unwrap(), general);
-    let rm = RayMarcher::new(vol.view(), &tf, cam.clone(), 30, 0.999, Compositing::Float).unwrap();
-    assert_eq!(
-        rm.render_classes(&classes).unwrap(),
-        render_grids(classes.layout(), &rm, Filter::Box).unwrap()
-    );
+    // (m = 11: (i + ½)/m · m is not exactly i + ½ for every i; 2 planes: packets of one class)
+    for (m, planes) in [(11, 30), (11, 2), (2, 2)] {
+        let off = depth_offsets(DepthOffsets::BlueNoise, m, 4).unwrap();
+        let classes = ClassLayout::new(m, off, [37, 29]).unwrap();
+        let cam = Camera::new(o.view, None, o.projection, [37, 29], vol.view().radius()).unwrap();
+        let slicer = Slicer::new(vol.view(), &tf, cam.clone(), planes, Compositing::Float).unwrap();
+        let general = render_grids(classes.layout(), &slicer, Filter::Box).unwrap();
+        assert_eq!(
+            slicer.render_classes(&classes).unwrap(),
+            general,
+            "{m} {planes}"
+        );
+        let rm = RayMarcher::new(vol.view(), &tf, cam, planes, 0.999, Compositing::Float).unwrap();
+        assert_eq!(
+            rm.render_classes(&classes).unwrap(),
+            render_grids(classes.layout(), &rm, Filter::Box).unwrap(),
+            "{m} {planes}"
+        );
+    }
     // and non-zero offsets change the image
     let il = render(
         vol.view(),
@@ -476,23 +483,26 @@ fn mode_images(
             vol.view().radius(),
         )
         .unwrap();
-        for (cname, c) in [("float", Compositing::Float), ("bits8", Compositing::Bits8)] {
-            let q8 = c == Compositing::Bits8;
-            let s = Slicer::new(vol.view(), tf, cam.clone(), 41, c)
-                .unwrap()
-                .with_path(path);
-            let persp = projection != Projection::Orthographic;
-            out.push((
-                format!("slices {pname} {cname}"),
-                slicer(&s, &classes, q8, persp),
-            ));
-            let m = RayMarcher::new(vol.view(), tf, cam.clone(), 41, 0.9, c)
-                .unwrap()
-                .with_path(path);
-            out.push((
-                format!("raymarch {pname} {cname}"),
-                marcher(&m, &classes, q8),
-            ));
+        // 41 planes: packets of all classes; 4: planes far apart, packets of one class
+        for planes in [41, 4] {
+            for (cname, c) in [("float", Compositing::Float), ("bits8", Compositing::Bits8)] {
+                let q8 = c == Compositing::Bits8;
+                let s = Slicer::new(vol.view(), tf, cam.clone(), planes, c)
+                    .unwrap()
+                    .with_path(path);
+                let persp = projection != Projection::Orthographic;
+                out.push((
+                    format!("slices {pname} {cname} {planes}"),
+                    slicer(&s, &classes, q8, persp),
+                ));
+                let m = RayMarcher::new(vol.view(), tf, cam.clone(), planes, 0.9, c)
+                    .unwrap()
+                    .with_path(path);
+                out.push((
+                    format!("raymarch {pname} {cname} {planes}"),
+                    marcher(&m, &classes, q8),
+                ));
+            }
         }
     }
     out
