@@ -168,6 +168,44 @@ impl Camera {
         }
     }
 
+    /// The rays through the image points (x[l], y[l]) of `L` lanes, each as [`ray`](Self::ray)
+    /// gives it (the same operations, so the same bits), lane-innermost so that they compile
+    /// to vector operations: origins and directions, one row per axis.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn rays<const L: usize>(
+        &self,
+        x: &[f64; L],
+        y: &[f64; L],
+    ) -> ([[f64; L]; 3], [[f64; L]; 3]) {
+        let s = 0.5 * self.size[0].min(self.size[1]) as f64;
+        let (cx, cy) = (0.5 * self.size[0] as f64, 0.5 * self.size[1] as f64);
+        let mut sx = [0.0; L];
+        let mut sy = [0.0; L];
+        for l in 0..L {
+            sx[l] = (x[l] - cx) / s * self.scale;
+            sy[l] = (y[l] - cy) / s * self.scale;
+        }
+        let mut offs = [[0.0; L]; 3];
+        for (a, o) in offs.iter_mut().enumerate() {
+            for l in 0..L {
+                o[l] = sx[l] * self.right[a] + sy[l] * self.down[a];
+            }
+        }
+        match self.projection {
+            Projection::Orthographic => (offs, self.forward.map(|f| [f; L])),
+            Projection::Perspective { .. } => {
+                let mut dir = offs;
+                for (a, d) in dir.iter_mut().enumerate() {
+                    for v in d.iter_mut() {
+                        *v += self.forward[a];
+                    }
+                }
+                (scaled(self.forward, -self.distance).map(|o| [o; L]), dir)
+            }
+        }
+    }
+
     /// Depth range [near, far] that covers a box of `half_extent` around the origin.
     pub fn depth_range(&self, half_extent: [f64; 3]) -> (f64, f64) {
         let h: f64 = (0..3).map(|a| self.forward[a].abs() * half_extent[a]).sum();

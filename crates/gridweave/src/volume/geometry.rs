@@ -1,9 +1,9 @@
 //! Ray geometry shared by the slicer and the ray marcher: the camera's rays in voxel-index
 //! coordinates, clipped to the volume's box and to its visible blocks, the depth range of the
 //! planes, and the loops over a grid's or the pixel classes' rays.
-use super::camera::{Camera, Projection, Ray};
+use super::camera::{Camera, Projection};
 use super::classes::ClassLayout;
-use super::lanes::{PacketFn, LANES};
+use super::lanes::{mask, PacketFn, LANES};
 use super::VolumeView;
 use crate::error::{invalid, Result};
 use crate::layout::Grid;
@@ -29,21 +29,45 @@ pub(super) fn check_planes(planes: usize) -> Result<()> {
     }
 }
 
-/// Depth interval where the ray a + z·b is inside the box [lo, hi]; `None` if it misses.
-fn slab(a: [f64; 3], b: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> Option<(f64, f64)> {
-    let (mut z0, mut z1) = (f64::NEG_INFINITY, f64::INFINITY);
+/// Depth intervals where the rays a + z·b of `L` lanes are inside the box [lo, hi], and the
+/// lanes whose ray meets it (mask); lane-innermost, so the divisions compile to vector ones
+/// (IEEE division is exactly rounded: the bits of one ray alone).
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn slabs<const L: usize>(
+    a: &[[f64; L]; 3],
+    b: &[[f64; L]; 3],
+    lo: [f64; 3],
+    hi: [f64; 3],
+) -> ([f64; L], [f64; L], [u32; L]) {
+    let (mut z0, mut z1) = ([f64::NEG_INFINITY; L], [f64::INFINITY; L]);
+    let mut out = [0u32; L];
     for ax in 0..3 {
-        if b[ax].abs() < 1e-300 {
-            if a[ax] < lo[ax] || a[ax] > hi[ax] {
-                return None;
-            }
-        } else {
-            let (t0, t1) = ((lo[ax] - a[ax]) / b[ax], (hi[ax] - a[ax]) / b[ax]);
-            z0 = z0.max(t0.min(t1));
-            z1 = z1.min(t0.max(t1));
+        // a ray parallel to the slab is inside it or misses the box
+        let mut flat = [0u32; L];
+        for l in 0..L {
+            let (a, b) = (a[ax][l], b[ax][l]);
+            flat[l] = mask(b.abs() < 1e-300);
+            out[l] |= flat[l] & mask(a < lo[ax] || a > hi[ax]);
+        }
+        // the divisions only where some ray crosses the slab (every lane of an orthographic
+        // camera, or none)
+        if flat.iter().all(|&f| f != 0) {
+            continue;
+        }
+        for l in 0..L {
+            let (a, b) = (a[ax][l], b[ax][l]);
+            let (t0, t1) = ((lo[ax] - a) / b, (hi[ax] - a) / b);
+            let (n0, n1) = (z0[l].max(t0.min(t1)), z1[l].min(t0.max(t1)));
+            z0[l] = if flat[l] != 0 { z0[l] } else { n0 };
+            z1[l] = if flat[l] != 0 { z1[l] } else { n1 };
         }
     }
-    (z0 <= z1).then_some((z0, z1))
+    let mut hit = [0u32; L];
+    for l in 0..L {
+        hit[l] = !out[l] & mask(z0[l] <= z1[l]);
+    }
+    (z0, z1, hit)
 }
 
 /// Ray geometry shared by both renderers: the camera, the depth range of the planes and the
@@ -87,27 +111,86 @@ impl<'a> Geometry<'a> {
         })
     }
 
-    /// The ray through pixel position (x, y), clipped to the box; `None` if it misses.
-    #[inline]
-    pub(super) fn index_ray(&self, x: f64, y: f64) -> Option<IndexRay> {
-        let Ray { origin, dir } = self.camera.ray(x, y);
-        let a = self.vol.to_index(origin);
+    /// The rays through the pixel positions `pos` (at most `L`), clipped to the box, into
+    /// `rays` (`None`: misses the box or the visible blocks), set up lane-innermost so that
+    /// the divisions and square roots compile to vector ones, with the bits of each ray set
+    /// up alone.
+    #[inline(always)]
+    pub(super) fn index_rays<const L: usize>(
+        &self,
+        pos: &[[f64; 2]],
+        rays: &mut [Option<IndexRay>],
+    ) {
+        debug_assert!(pos.len() <= L && rays.len() == pos.len());
+        let Some((clo, chi)) = self.clip else {
+            rays.fill(None);
+            return;
+        };
+        let (mut x, mut y) = ([0.0; L], [0.0; L]);
+        for (l, p) in pos.iter().enumerate().take(L) {
+            (x[l], y[l]) = (p[0], p[1]);
+        }
+        let (origin, dir) = self.camera.rays(&x, &y);
         let s = self.vol.spacing();
-        let b = [dir[0] / s[0], dir[1] / s[1], dir[2] / s[2]];
-        let (clo, chi) = self.clip?;
         let hi = self.vol.dims().map(|n| (n - 1) as f64);
-        let (z0, z1) = slab(a, b, [0.0; 3], hi)?;
-        let (c0, c1) = slab(a, b, clo, chi)?;
-        let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
-        Some(IndexRay {
-            a,
-            b,
-            c0: c0.max(z0),
-            c1: c1.min(z1),
-            z0,
-            z1,
-            len,
-        })
+        let length = |d: [f64; 3]| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let (mut a, mut b) = ([[0.0; L]; 3], [[0.0; L]; 3]);
+        let mut len = [0.0; L];
+        for i in 0..3 {
+            // the volume's `to_index`, lane by lane
+            let half = 0.5 * hi[i];
+            for l in 0..L {
+                a[i][l] = origin[i][l] / s[i] + half;
+            }
+        }
+        if self.camera.projection() == Projection::Orthographic {
+            // one direction for every ray
+            let d = self.camera.forward();
+            b = [0, 1, 2].map(|i| [d[i] / s[i]; L]);
+            len = [length(d); L];
+        } else {
+            for i in 0..3 {
+                for l in 0..L {
+                    b[i][l] = dir[i][l] / s[i];
+                }
+            }
+            for l in 0..L {
+                len[l] = length([dir[0][l], dir[1][l], dir[2][l]]);
+            }
+        }
+        let (z0, z1, inside) = slabs(&a, &b, [0.0; 3], hi);
+        let (c0, c1, seen) = slabs(&a, &b, clo, chi);
+        for (l, r) in rays.iter_mut().enumerate().take(L) {
+            *r = (inside[l] & seen[l] != 0).then(|| IndexRay {
+                a: [a[0][l], a[1][l], a[2][l]],
+                b: [b[0][l], b[1][l], b[2][l]],
+                c0: c0[l].max(z0[l]),
+                c1: c1[l].min(z1[l]),
+                z0: z0[l],
+                z1: z1[l],
+                len: len[l],
+            });
+        }
+    }
+
+    /// The colours of the pixel positions `pos` (at most `L`) into `out`: their rays set up
+    /// by [`index_rays`](Self::index_rays) and rendered by `f`, or black where none meets
+    /// the box.
+    #[inline(always)]
+    pub(super) fn packet<const L: usize>(
+        &self,
+        pos: &[[f64; 2]],
+        out: &mut [[f32; 4]],
+        f: impl FnOnce(&[Option<IndexRay>], &mut [[f32; 4]]),
+    ) {
+        let mut rays = [None; L];
+        let rays = &mut rays[..pos.len()];
+        self.index_rays::<L>(pos, rays);
+        if rays.iter().any(Option::is_some) {
+            f(rays, out);
+        } else {
+            out.fill([0.0; 4]);
+        }
     }
 
     /// Renders every pixel class (each with its own depth offset) straight into its pixels of
@@ -144,25 +227,21 @@ impl<'a> Geometry<'a> {
             .try_for_each(|(b, band)| {
                 watch.check()?;
                 let rows = band.len() / (w * 4);
-                let mut rays = [None; LANES];
+                let mut pos = [[0.0f64; 2]; LANES];
                 let mut offs = [0.0f64; LANES];
                 let mut px = [0usize; LANES];
                 let mut cols = [[0.0f32; 4]; LANES];
                 let mut n = 0;
                 // the packet's colours go straight into their pixels
                 let mut flush = |n: &mut usize,
-                                 rays: &[Option<IndexRay>; LANES],
+                                 pos: &[[f64; 2]; LANES],
                                  offs: &[f64; LANES],
                                  px: &[usize; LANES]| {
                     let k = std::mem::take(n);
                     if k == 0 {
                         return;
                     }
-                    if rays[..k].iter().any(Option::is_some) {
-                        f(&rays[..k], &offs[..k], &mut cols[..k]);
-                    } else {
-                        cols = [[0.0; 4]; LANES];
-                    }
+                    f(&pos[..k], &offs[..k], &mut cols[..k]);
                     for (c, &p) in cols[..k].iter().zip(&px[..k]) {
                         band[p * 4..p * 4 + 4].copy_from_slice(c);
                     }
@@ -178,14 +257,13 @@ impl<'a> Geometry<'a> {
                                     if x >= w || r >= rows {
                                         continue;
                                     }
-                                    let p = grids[k].position(x / m, b * th + tb);
-                                    rays[n] = self.index_ray(p[0], p[1]);
+                                    pos[n] = grids[k].position(x / m, b * th + tb);
                                     offs[n] = offsets[k];
                                     px[n] = r * w + x;
                                     n += 1;
                                 }
                             }
-                            flush(&mut n, &rays, &offs, &px);
+                            flush(&mut n, &pos, &offs, &px);
                         }
                     }
                     return watch.advance(rows as u64);
@@ -194,17 +272,16 @@ impl<'a> Geometry<'a> {
                     for j in 0..rows {
                         for x in x0..(x0 + cw).min(w) {
                             let k = j * m + x % m;
-                            let p = grids[k].position(x / m, b);
-                            rays[n] = self.index_ray(p[0], p[1]);
+                            pos[n] = grids[k].position(x / m, b);
                             offs[n] = offsets[k];
                             px[n] = j * w + x;
                             n += 1;
                             if n == LANES {
-                                flush(&mut n, &rays, &offs, &px);
+                                flush(&mut n, &pos, &offs, &px);
                             }
                         }
                     }
-                    flush(&mut n, &rays, &offs, &px);
+                    flush(&mut n, &pos, &offs, &px);
                 }
                 watch.advance(rows as u64)
             })?;
@@ -222,20 +299,15 @@ impl<'a> Geometry<'a> {
         f: &PacketFn<'_>,
         mut put: impl FnMut(usize, &[f32; 4]),
     ) {
-        let mut rays = [None; LANES];
+        let mut pos = [[0.0f64; 2]; LANES];
         let mut cols = [[0.0f32; 4]; LANES];
         let offs = [offset; LANES];
         for a0 in (0..g.size[0]).step_by(LANES) {
             let n = LANES.min(g.size[0] - a0);
-            for (l, r) in rays[..n].iter_mut().enumerate() {
-                let p = g.position(a0 + l, b);
-                *r = self.index_ray(p[0], p[1]);
+            for (l, p) in pos[..n].iter_mut().enumerate() {
+                *p = g.position(a0 + l, b);
             }
-            if rays[..n].iter().any(Option::is_some) {
-                f(&rays[..n], &offs[..n], &mut cols[..n]);
-            } else {
-                cols = [[0.0; 4]; LANES];
-            }
+            f(&pos[..n], &offs[..n], &mut cols[..n]);
             for (l, c) in cols[..n].iter().enumerate() {
                 put(a0 + l, c);
             }

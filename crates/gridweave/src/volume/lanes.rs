@@ -13,9 +13,9 @@ pub(super) const LANES: usize = 16;
 /// How many samples ahead the packets prefetch voxels.
 pub(super) const PREFETCH: f32 = 6.0;
 
-/// A renderer's packet function: colours of up to [`LANES`] rays (`None`: misses the box),
-/// each with its own depth offset.
-pub(super) type PacketFn<'a> = dyn Fn(&[Option<IndexRay>], &[f64], &mut [[f32; 4]]) + Sync + 'a;
+/// A renderer's packet function: colours of the rays through up to [`LANES`] pixel positions,
+/// each with its own depth offset (the rays are set up in the packet's SIMD build).
+pub(super) type PacketFn<'a> = dyn Fn(&[[f64; 2]], &[f64], &mut [[f32; 4]]) + Sync + 'a;
 
 /// The state of a packet's lanes: lane l takes its samples k = first, first ± 1, … up to
 /// `end`, at depth z0 + k·dz along index(z) = a + z·b, each in f64 then rounded to f32 as a

@@ -149,18 +149,20 @@ impl<'a> RayMarcher<'a> {
         let f = self.fetch();
         let q8 = self.compositing == Compositing::Bits8;
         let path = self.path;
-        render(&|rays, o, out| {
+        render(&|pos, o, out| {
             crate::wide_dispatch!(
                 path,
                 (
                     m: &RayMarcher<'_> = self,
                     f: &Fetch<'_> = &f,
-                    rays: &[Option<IndexRay>] = rays,
+                    pos: &[[f64; 2]] = pos,
                     o: &[f64] = o,
                     q8: bool = q8,
                     out: &mut [[f32; 4]] = out,
                 ) -> () {
-                    m.march::<LANES>(f, rays, o, q8, out)
+                    m.geo.packet::<LANES>(pos, out, |rays, out| {
+                        m.march::<LANES>(f, rays, o, q8, out)
+                    })
                 }
             )
         })

@@ -167,19 +167,21 @@ impl<'a> Slicer<'a> {
         let q8 = self.compositing == Compositing::Bits8;
         let persp = self.lut.is_empty();
         let path = self.path;
-        render(&|rays, o, out| {
+        render(&|pos, o, out| {
             crate::wide_dispatch!(
                 path,
                 (
                     s: &Slicer<'_> = self,
                     f: &Fetch<'_> = &f,
-                    rays: &[Option<IndexRay>] = rays,
+                    pos: &[[f64; 2]] = pos,
                     o: &[f64] = o,
                     q8: bool = q8,
                     persp: bool = persp,
                     out: &mut [[f32; 4]] = out,
                 ) -> () {
-                    s.composite::<LANES>(f, rays, o, q8, persp, out)
+                    s.geo.packet::<LANES>(pos, out, |rays, out| {
+                        s.composite::<LANES>(f, rays, o, q8, persp, out)
+                    })
                 }
             )
         })

@@ -533,18 +533,20 @@ fn every_simd_path_renders_what_the_portable_path_renders() {
 #[test]
 fn a_packet_lane_equals_its_ray_rendered_alone() {
     use crate::watch::Watch;
-    // reference: every ray through a one-lane packet of its own
+    // reference: every ray set up and rendered in a one-lane packet of its own
     let path = crate::wide::SimdPath::current();
     let alone = mode_images(
         path,
         |s, c, q8, persp| {
             let f = s.fetch();
             s.geo
-                .render_classes(c, Watch::none(), &|rays, o, out| {
-                    for ((r, o), px) in rays.iter().zip(o).zip(out.iter_mut()) {
-                        let (r, o) = (std::slice::from_ref(r), std::slice::from_ref(o));
+                .render_classes(c, Watch::none(), &|pos, o, out| {
+                    for ((p, o), px) in pos.iter().zip(o).zip(out.iter_mut()) {
+                        let (p, o) = (std::slice::from_ref(p), std::slice::from_ref(o));
                         let px = std::slice::from_mut(px);
-                        s.composite::<1>(&f, r, o, q8, persp, px);
+                        // the ray set up and rendered alone
+                        s.geo
+                            .packet::<1>(p, px, |r, px| s.composite::<1>(&f, r, o, q8, persp, px));
                     }
                 })
                 .unwrap()
@@ -552,11 +554,13 @@ fn a_packet_lane_equals_its_ray_rendered_alone() {
         |m, c, q8| {
             let f = m.fetch();
             m.geo
-                .render_classes(c, Watch::none(), &|rays, o, out| {
-                    for ((r, o), px) in rays.iter().zip(o).zip(out.iter_mut()) {
-                        let (r, o) = (std::slice::from_ref(r), std::slice::from_ref(o));
+                .render_classes(c, Watch::none(), &|pos, o, out| {
+                    for ((p, o), px) in pos.iter().zip(o).zip(out.iter_mut()) {
+                        let (p, o) = (std::slice::from_ref(p), std::slice::from_ref(o));
                         let px = std::slice::from_mut(px);
-                        m.march::<1>(&f, r, o, q8, px);
+                        // the ray set up and rendered alone
+                        m.geo
+                            .packet::<1>(p, px, |r, px| m.march::<1>(&f, r, o, q8, px));
                     }
                 })
                 .unwrap()
