@@ -83,18 +83,21 @@ pub(super) struct Geometry<'a> {
     pub(super) clip: Option<([f64; 3], [f64; 3])>,
 }
 
-/// A ray in voxel-index space: index(z) = a + z·b; it enters the box at z0 and leaves at z1,
-/// and can only meet visible blocks for z in [c0, c1].
+/// The rays of a packet's lanes in voxel-index space: index(z) = a + z·b; a ray enters the
+/// box at z0 and leaves at z1, and can only meet visible blocks for z in [c0, c1]. Lanes
+/// whose ray misses the box or the visible blocks (and those past the packet's pixels) have
+/// `hit` clear.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct IndexRay {
-    pub(super) a: [f64; 3],
-    pub(super) b: [f64; 3],
-    pub(super) c0: f64,
-    pub(super) c1: f64,
-    pub(super) z0: f64,
-    pub(super) z1: f64,
+pub(super) struct IndexRays<const L: usize> {
+    pub(super) hit: [u32; L],
+    pub(super) a: [[f64; L]; 3],
+    pub(super) b: [[f64; L]; 3],
+    pub(super) c0: [f64; L],
+    pub(super) c1: [f64; L],
+    pub(super) z0: [f64; L],
+    pub(super) z1: [f64; L],
     /// World length per unit of depth.
-    pub(super) len: f64,
+    pub(super) len: [f64; L],
 }
 
 impl<'a> Geometry<'a> {
@@ -111,24 +114,17 @@ impl<'a> Geometry<'a> {
         })
     }
 
-    /// The rays through the pixel positions `pos` (at most `L`), clipped to the box, into
-    /// `rays` (`None`: misses the box or the visible blocks), set up lane-innermost so that
-    /// the divisions and square roots compile to vector ones, with the bits of each ray set
-    /// up alone.
+    /// The rays through the pixel positions `pos` (at most `L`), clipped to the box, set up
+    /// lane-innermost so that the divisions and square roots compile to vector ones (IEEE
+    /// operations are exactly rounded: the bits of each ray set up alone).
     #[inline(always)]
-    pub(super) fn index_rays<const L: usize>(
-        &self,
-        pos: &[[f64; 2]],
-        rays: &mut [Option<IndexRay>],
-    ) {
-        debug_assert!(pos.len() <= L && rays.len() == pos.len());
-        let Some((clo, chi)) = self.clip else {
-            rays.fill(None);
-            return;
-        };
+    pub(super) fn index_rays<const L: usize>(&self, pos: &[[f64; 2]]) -> IndexRays<L> {
+        debug_assert!(pos.len() <= L);
         let (mut x, mut y) = ([0.0; L], [0.0; L]);
+        let mut used = [0u32; L];
         for (l, p) in pos.iter().enumerate().take(L) {
             (x[l], y[l]) = (p[0], p[1]);
+            used[l] = u32::MAX;
         }
         let (origin, dir) = self.camera.rays(&x, &y);
         let s = self.vol.spacing();
@@ -159,35 +155,44 @@ impl<'a> Geometry<'a> {
             }
         }
         let (z0, z1, inside) = slabs(&a, &b, [0.0; 3], hi);
-        let (c0, c1, seen) = slabs(&a, &b, clo, chi);
-        for (l, r) in rays.iter_mut().enumerate().take(L) {
-            *r = (inside[l] & seen[l] != 0).then(|| IndexRay {
-                a: [a[0][l], a[1][l], a[2][l]],
-                b: [b[0][l], b[1][l], b[2][l]],
-                c0: c0[l].max(z0[l]),
-                c1: c1[l].min(z1[l]),
-                z0: z0[l],
-                z1: z1[l],
-                len: len[l],
-            });
+        let (mut c0, mut c1, mut hit) = ([0.0; L], [0.0; L], [0u32; L]);
+        if let Some((clo, chi)) = self.clip {
+            let (d0, d1, seen) = slabs(&a, &b, clo, chi);
+            for l in 0..L {
+                c0[l] = d0[l].max(z0[l]);
+                c1[l] = d1[l].min(z1[l]);
+                hit[l] = used[l] & inside[l] & seen[l];
+            }
+        }
+        IndexRays {
+            hit,
+            a,
+            b,
+            c0,
+            c1,
+            z0,
+            z1,
+            len,
         }
     }
 
-    /// The colours of the pixel positions `pos` (at most `L`) into `out`: their rays set up
-    /// by [`index_rays`](Self::index_rays) and rendered by `f`, or black where none meets
-    /// the box.
+    /// The colours of the pixel positions `pos` (at most `L`, each with its depth offset in
+    /// `offsets`) into `out`: their rays set up by [`index_rays`](Self::index_rays) and
+    /// rendered by `f`, or black where none meets the box.
     #[inline(always)]
     pub(super) fn packet<const L: usize>(
         &self,
         pos: &[[f64; 2]],
+        offsets: &[f64],
         out: &mut [[f32; 4]],
-        f: impl FnOnce(&[Option<IndexRay>], &mut [[f32; 4]]),
+        f: impl FnOnce(&IndexRays<L>, &[f64; L], &mut [[f32; 4]]),
     ) {
-        let mut rays = [None; L];
-        let rays = &mut rays[..pos.len()];
-        self.index_rays::<L>(pos, rays);
-        if rays.iter().any(Option::is_some) {
-            f(rays, out);
+        debug_assert!(offsets.len() == pos.len() && out.len() == pos.len());
+        let rays = self.index_rays::<L>(pos);
+        if super::lanes::any(&rays.hit) {
+            let mut offs = [0.0; L];
+            offs[..offsets.len()].copy_from_slice(offsets);
+            f(&rays, &offs, out);
         } else {
             out.fill([0.0; 4]);
         }

@@ -3,7 +3,7 @@
 //! one pass of L-lane operations per sample. Masks are u32 lanes (all ones or zero), so the
 //! lane loops compile to plain vector compares, ands and blends.
 use super::fetch::Fetch;
-use super::geometry::IndexRay;
+use super::geometry::IndexRays;
 use super::occupancy::Occupancy;
 use super::options::q8 as q8_round;
 
@@ -143,29 +143,35 @@ pub(super) struct Step<const L: usize> {
 }
 
 impl<const L: usize> Lanes<L> {
-    /// Starts lane `l` on ray `r`: samples `first` to `end` (whole numbers) at depths
-    /// z0 + k·dz, one step being `step` depth units (negative: back to front).
+    /// Starts the lanes of `go` on their rays `r`: samples `first` to `end` (whole numbers)
+    /// at depths z0 + k·dz, one step being `step` depth units (negative: back to front).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub(super) fn start(
         &mut self,
-        l: usize,
-        r: &IndexRay,
-        first: f64,
-        end: f64,
-        z0: f64,
-        dz: f64,
-        step: f32,
+        go: &[u32; L],
+        r: &IndexRays<L>,
+        first: &[f64; L],
+        end: &[f64; L],
+        z0: &[f64; L],
+        dz: &[f64; L],
+        step: &[f32; L],
     ) {
-        self.active[l] = u32::MAX;
-        self.k[l] = first;
-        self.end[l] = end;
-        self.z0[l] = z0;
-        self.dz[l] = dz;
+        // lanes that do not start stay at the origin (their cells are read, never used)
+        let pick = |g: u32, v: f64| if g != 0 { v } else { 0.0 };
+        for l in 0..L {
+            self.active[l] = go[l];
+            self.k[l] = pick(go[l], first[l]);
+            self.end[l] = pick(go[l], end[l]);
+            self.z0[l] = pick(go[l], z0[l]);
+            self.dz[l] = pick(go[l], dz[l]);
+        }
         for i in 0..3 {
-            self.a[i][l] = r.a[i] as f32;
-            self.b[i][l] = r.b[i] as f32;
-            self.du[i][l] = self.b[i][l] * step;
+            for l in 0..L {
+                self.a[i][l] = pick(go[l], r.a[i][l]) as f32;
+                self.b[i][l] = pick(go[l], r.b[i][l]) as f32;
+                self.du[i][l] = self.b[i][l] * if go[l] != 0 { step[l] } else { 0.0 };
+            }
         }
     }
 

@@ -3,7 +3,7 @@
 use super::camera::Camera;
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
-use super::geometry::{Geometry, IndexRay};
+use super::geometry::{Geometry, IndexRays};
 use super::lanes::{any, mask, under, write_out, Lanes, PacketFn, Step, LANES};
 use super::occupancy::{BlockRanges, Occupancy};
 use super::options::Compositing;
@@ -97,23 +97,27 @@ impl<'a> RayMarcher<'a> {
     pub(super) fn march<const L: usize>(
         &self,
         f: &Fetch<'_>,
-        rays: &[Option<IndexRay>],
-        offsets: &[f64],
+        rays: &IndexRays<L>,
+        offsets: &[f64; L],
         q8: bool,
         out: &mut [[f32; 4]],
     ) {
-        debug_assert!(rays.len() <= L && out.len() == rays.len() && offsets.len() == rays.len());
-        let mut p = Lanes::<L>::default();
-        for (l, (r, &offset)) in rays.iter().zip(offsets).enumerate().take(L) {
-            let Some(r) = r else { continue };
-            let dz = self.step / r.len;
+        debug_assert!(out.len() <= L);
+        let r = rays;
+        let (mut k0, mut k1) = ([0.0; L], [0.0; L]);
+        let (mut z0, mut dz, mut step) = ([0.0; L], [0.0; L], [0f32; L]);
+        let mut go = [0u32; L];
+        for l in 0..L {
+            dz[l] = self.step / r.len[l];
             // samples z0 + (k + δ)·dz from the box entry, kept where they can meet visible blocks
-            let k0 = ((r.c0 - r.z0) / dz - offset).ceil().max(0.0);
-            let k1 = ((r.c1.min(r.z1) - r.z0) / dz - offset).floor();
-            if k1 >= k0 {
-                p.start(l, r, k0, k1, r.z0 + offset * dz, dz, dz as f32);
-            }
+            k0[l] = ((r.c0[l] - r.z0[l]) / dz[l] - offsets[l]).ceil().max(0.0);
+            k1[l] = ((r.c1[l].min(r.z1[l]) - r.z0[l]) / dz[l] - offsets[l]).floor();
+            go[l] = r.hit[l] & mask(k1[l] >= k0[l]);
+            z0[l] = r.z0[l] + offsets[l] * dz[l];
+            step[l] = dz[l] as f32;
         }
+        let mut p = Lanes::<L>::default();
+        p.start(&go, r, &k0, &k1, &z0, &dz, &step);
         let mut acc = [[0.0f32; L]; 4];
         while p.any() {
             let Step { u, c, t, vis, live } = p.step(f);
@@ -160,7 +164,7 @@ impl<'a> RayMarcher<'a> {
                     q8: bool = q8,
                     out: &mut [[f32; 4]] = out,
                 ) -> () {
-                    m.geo.packet::<LANES>(pos, out, |rays, out| {
+                    m.geo.packet::<LANES>(pos, o, out, |rays, o, out| {
                         m.march::<LANES>(f, rays, o, q8, out)
                     })
                 }

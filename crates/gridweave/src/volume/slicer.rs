@@ -2,8 +2,8 @@
 use super::camera::{Camera, Projection};
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
-use super::geometry::{Geometry, IndexRay};
-use super::lanes::{any, over, scale, write_out, Lanes, PacketFn, Step, LANES};
+use super::geometry::{Geometry, IndexRays};
+use super::lanes::{any, mask, over, scale, write_out, Lanes, PacketFn, Step, LANES};
 use super::occupancy::{BlockRanges, Occupancy};
 use super::options::Compositing;
 use super::tf::TransferFunction;
@@ -104,30 +104,32 @@ impl<'a> Slicer<'a> {
     pub(super) fn composite<const L: usize>(
         &self,
         f: &Fetch<'_>,
-        rays: &[Option<IndexRay>],
-        offsets: &[f64],
+        rays: &IndexRays<L>,
+        offsets: &[f64; L],
         q8: bool,
         persp: bool,
         out: &mut [[f32; 4]],
     ) {
         let g = &self.geo;
         let d = g.delta;
-        debug_assert!(rays.len() <= L && out.len() == rays.len() && offsets.len() == rays.len());
-        let mut p = Lanes::<L>::default();
+        debug_assert!(out.len() <= L);
+        let r = rays;
+        let (mut k_lo, mut k_hi, mut z0) = ([0.0; L], [0.0; L], [0.0; L]);
+        let mut go = [0u32; L];
         let mut ratio = [0f32; L];
-        for (l, (r, &offset)) in rays.iter().zip(offsets).enumerate().take(L) {
-            let Some(r) = r else { continue };
+        for l in 0..L {
             // planes k with near + (k + δ)Δ in [z0, z1]
-            let k_lo = ((r.c0 - g.near) / d - offset).ceil().max(0.0);
-            let k_hi = ((r.c1 - g.near) / d - offset)
+            k_lo[l] = ((r.c0[l] - g.near) / d - offsets[l]).ceil().max(0.0);
+            k_hi[l] = ((r.c1[l] - g.near) / d - offsets[l])
                 .floor()
                 .min(g.planes as f64 - 1.0);
-            if k_hi >= k_lo {
-                // one step back to front, in voxel-index units
-                p.start(l, r, k_hi, k_lo, g.near + offset * d, d, -(d as f32));
-                ratio[l] = (d * r.len / self.reference) as f32;
-            }
+            go[l] = r.hit[l] & mask(k_hi[l] >= k_lo[l]);
+            z0[l] = g.near + offsets[l] * d;
+            ratio[l] = (d * r.len[l] / self.reference) as f32;
         }
+        // one step back to front, in voxel-index units
+        let mut p = Lanes::<L>::default();
+        p.start(&go, r, &k_hi, &k_lo, &z0, &[d; L], &[-(d as f32); L]);
         let mut acc = [[0.0f32; L]; 4];
         while p.any() {
             let Step { u, c, t, vis, live } = p.step(f);
@@ -179,7 +181,7 @@ impl<'a> Slicer<'a> {
                     persp: bool = persp,
                     out: &mut [[f32; 4]] = out,
                 ) -> () {
-                    s.geo.packet::<LANES>(pos, out, |rays, out| {
+                    s.geo.packet::<LANES>(pos, o, out, |rays, o, out| {
                         s.composite::<LANES>(f, rays, o, q8, persp, out)
                     })
                 }
