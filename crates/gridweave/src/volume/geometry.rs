@@ -176,26 +176,25 @@ impl<'a> Geometry<'a> {
         }
     }
 
-    /// The colours of the pixel positions `pos` (at most `L`, each with its depth offset in
-    /// `offsets`) into `out`: their rays set up by [`index_rays`](Self::index_rays) and
-    /// rendered by `f`, or black where none meets the box.
+    /// The rays through the pixel positions `pos` (at most `L`) set up by
+    /// [`index_rays`](Self::index_rays), with their depth offsets `offsets` in lanes, or
+    /// `None` with `out` black where none meets the box.
     #[inline(always)]
     pub(super) fn packet<const L: usize>(
         &self,
         pos: &[[f64; 2]],
         offsets: &[f64],
         out: &mut [[f32; 4]],
-        f: impl FnOnce(&IndexRays<L>, &[f64; L], &mut [[f32; 4]]),
-    ) {
+    ) -> Option<(IndexRays<L>, [f64; L])> {
         debug_assert!(offsets.len() == pos.len() && out.len() == pos.len());
         let rays = self.index_rays::<L>(pos);
-        if super::lanes::any(&rays.hit) {
-            let mut offs = [0.0; L];
-            offs[..offsets.len()].copy_from_slice(offsets);
-            f(&rays, &offs, out);
-        } else {
+        if !super::lanes::any(&rays.hit) {
             out.fill([0.0; 4]);
+            return None;
         }
+        let mut offs = [0.0; L];
+        offs[..offsets.len()].copy_from_slice(offsets);
+        Some((rays, offs))
     }
 
     /// Renders every pixel class (each with its own depth offset) straight into its pixels of

@@ -164,9 +164,9 @@ impl<'a> RayMarcher<'a> {
                     q8: bool = q8,
                     out: &mut [[f32; 4]] = out,
                 ) -> () {
-                    m.geo.packet::<LANES>(pos, o, out, |rays, o, out| {
-                        m.march::<LANES>(f, rays, o, q8, out)
-                    })
+                    if let Some((rays, o)) = m.geo.packet::<LANES>(pos, o, out) {
+                        m.march::<LANES>(f, &rays, &o, q8, out)
+                    }
                 }
             )
         })

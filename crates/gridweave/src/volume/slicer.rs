@@ -181,9 +181,9 @@ impl<'a> Slicer<'a> {
                     persp: bool = persp,
                     out: &mut [[f32; 4]] = out,
                 ) -> () {
-                    s.geo.packet::<LANES>(pos, o, out, |rays, o, out| {
-                        s.composite::<LANES>(f, rays, o, q8, persp, out)
-                    })
+                    if let Some((rays, o)) = s.geo.packet::<LANES>(pos, o, out) {
+                        s.composite::<LANES>(f, &rays, &o, q8, persp, out)
+                    }
                 }
             )
         })

@@ -545,9 +545,9 @@ fn a_packet_lane_equals_its_ray_rendered_alone() {
                         let (p, o) = (std::slice::from_ref(p), std::slice::from_ref(o));
                         let px = std::slice::from_mut(px);
                         // the ray set up and rendered alone
-                        s.geo.packet::<1>(p, o, px, |r, o, px| {
-                            s.composite::<1>(&f, r, o, q8, persp, px)
-                        });
+                        if let Some((r, o)) = s.geo.packet::<1>(p, o, px) {
+                            s.composite::<1>(&f, &r, &o, q8, persp, px);
+                        }
                     }
                 })
                 .unwrap()
@@ -560,8 +560,9 @@ fn a_packet_lane_equals_its_ray_rendered_alone() {
                         let (p, o) = (std::slice::from_ref(p), std::slice::from_ref(o));
                         let px = std::slice::from_mut(px);
                         // the ray set up and rendered alone
-                        m.geo
-                            .packet::<1>(p, o, px, |r, o, px| m.march::<1>(&f, r, o, q8, px));
+                        if let Some((r, o)) = m.geo.packet::<1>(p, o, px) {
+                            m.march::<1>(&f, &r, &o, q8, px);
+                        }
                     }
                 })
                 .unwrap()
