@@ -120,12 +120,8 @@ impl<'a> Fetch<'a> {
             let at = |a: usize| (c[a][l] as f32 + ahead[a][l]) as isize;
             let (nx, nxy) = (self.nx as isize, self.nxy as isize);
             let b = at(2) * nxy + at(1) * nx + at(0);
-            let (base, size) = match self.voxels {
-                VoxelSlice::U8(d) => (d.as_ptr().cast::<i8>(), 1),
-                VoxelSlice::U16(d) => (d.as_ptr().cast::<i8>(), 2),
-                VoxelSlice::I16(d) => (d.as_ptr().cast::<i8>(), 2),
-                VoxelSlice::F32(d) => (d.as_ptr().cast::<i8>(), 4),
-            };
+            let base = self.voxels.as_byte_ptr().cast::<i8>();
+            let size = self.voxels.item_size() as isize;
             for d in [0, nx, nxy, nxy + nx] {
                 // a pointer that may lie outside the volume, never read through
                 let p = base.wrapping_offset((b + d) * size);

@@ -132,10 +132,19 @@ impl VoxelSlice<'_> {
     #[inline]
     pub fn get(&self, i: usize) -> f32 {
         match self {
-            VoxelSlice::U8(v) => v[i] as f32,
-            VoxelSlice::U16(v) => v[i] as f32,
-            VoxelSlice::I16(v) => v[i] as f32,
+            VoxelSlice::U8(v) => v[i].to_f32(),
+            VoxelSlice::U16(v) => v[i].to_f32(),
+            VoxelSlice::I16(v) => v[i].to_f32(),
             VoxelSlice::F32(v) => v[i],
+        }
+    }
+    /// The address of the first voxel, as bytes.
+    pub(crate) fn as_byte_ptr(&self) -> *const u8 {
+        match self {
+            VoxelSlice::U8(v) => v.as_ptr(),
+            VoxelSlice::U16(v) => v.as_ptr().cast(),
+            VoxelSlice::I16(v) => v.as_ptr().cast(),
+            VoxelSlice::F32(v) => v.as_ptr().cast(),
         }
     }
 }
@@ -210,9 +219,11 @@ fn check(
     }
     check_spacing(spacing)?;
     let [lo, hi] = window;
-    // the LUT map's scale (LUT_SIZE − 1)/(hi − lo) must be a positive normal f32
+    // the LUT map's scale (LUT_SIZE − 1)/(hi − lo) must be a positive normal f32 (a window
+    // narrower than about 2^-116 would give an infinite one, and 0·∞ = NaN positions)
     let scale = (LUT_SIZE - 1) as f64 / (hi - lo);
     if !(lo.is_finite() && hi.is_finite() && hi > lo && scale.is_finite())
+        || !(scale as f32).is_finite()
         || (scale as f32) < f32::MIN_POSITIVE
         || (lo * scale).abs() > 1e30
     {
@@ -464,30 +475,17 @@ impl<'a> VolumeView<'a> {
 pub(crate) trait Voxel: Copy {
     fn to_f32(self) -> f32;
 }
-impl Voxel for u8 {
-    #[inline(always)]
-    fn to_f32(self) -> f32 {
-        self as f32
-    }
+macro_rules! voxel_as_f32 {
+    ($($t:ty),*) => {$(
+        impl Voxel for $t {
+            #[inline(always)]
+            fn to_f32(self) -> f32 {
+                self as f32
+            }
+        }
+    )*};
 }
-impl Voxel for u16 {
-    #[inline(always)]
-    fn to_f32(self) -> f32 {
-        self as f32
-    }
-}
-impl Voxel for i16 {
-    #[inline(always)]
-    fn to_f32(self) -> f32 {
-        self as f32
-    }
-}
-impl Voxel for f32 {
-    #[inline(always)]
-    fn to_f32(self) -> f32 {
-        self
-    }
-}
+voxel_as_f32!(u8, u16, i16, f32);
 
 /// Trilinear interpolation of an x-fastest grid of row length `nx` and slice size `nxy`, in
 /// cell `c` at fractions `t`: the one formula the slicer, the ray marcher and the view share.

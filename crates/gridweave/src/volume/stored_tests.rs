@@ -89,20 +89,62 @@ fn reference(vol: &VolumeView<'_>, u: [f32; 3]) -> (f64, f64) {
     (v, (v - lo) / (hi - lo) * (LUT_SIZE - 1) as f64 + 0.5)
 }
 
+/// The error bound of an interpolated stored value of a volume whose largest |voxel| is `m`:
+/// three levels of lerps, each adding at most 5 roundings of magnitude ≤ 2m (the propagated
+/// error of p + t·(q − p) is at most that of its inputs).
+fn value_bound(m: f64) -> f64 {
+    15.0 * (f32::EPSILON as f64 / 2.0) * m
+}
+
+/// Checks one lane's interpolated value `val` and LUT index `idx` at position `u` against the
+/// f64 reference: the value within `value_err`, the index the reference's except within
+/// rounding of an entry boundary, where it may be the neighbour. Returns whether it was such a
+/// near case.
+fn check_lane(
+    what: &str,
+    vol: &VolumeView<'_>,
+    u: [f32; 3],
+    val: f32,
+    idx: f32,
+    value_err: f64,
+) -> bool {
+    let eps = f32::EPSILON as f64 / 2.0;
+    let [lo, hi] = vol.window();
+    let scale = (LUT_SIZE - 1) as f64 / (hi - lo);
+    let offset = 0.5 - lo * scale;
+    let (rv, rpos) = reference(vol, u);
+    assert!(
+        (val as f64 - rv).abs() <= value_err,
+        "{what} at {u:?}: {val} against {rv}"
+    );
+    // the f32 map v·scale + offset: the value's error times the scale, and a few roundings of
+    // the position's magnitude (scale and offset rounded to f32, the product, the sum)
+    let pos_err =
+        value_err * scale + 4.0 * eps * (rv.abs() * scale + offset.abs() + LUT_SIZE as f64);
+    let want = rpos.floor().clamp(0.0, (LUT_SIZE - 1) as f64);
+    let got = idx as f64;
+    // (beyond the table's ends the index clamps: no boundary there)
+    let inside = rpos > -pos_err && rpos < (LUT_SIZE - 1) as f64 + pos_err;
+    if !inside || (rpos - rpos.round()).abs() > pos_err {
+        assert_eq!(got, want, "{what} at {u:?}: position {rpos}");
+        false
+    } else {
+        assert!(
+            (got - want).abs() <= 1.0,
+            "{what} at {u:?}: position {rpos}"
+        );
+        true
+    }
+}
+
 #[test]
 fn stored_values_interpolate_as_the_f64_reference_in_every_lane_on_every_path() {
-    let eps = f32::EPSILON as f64 / 2.0; // 2^-24, the unit roundoff
     for (name, vol) in volumes() {
         let v = vol.view();
         let m = (0..n())
             .map(|i| v.voxels().get(i).abs() as f64)
             .fold(0.0, f64::max);
-        let [lo, hi] = v.window();
-        let scale = (LUT_SIZE - 1) as f64 / (hi - lo);
-        let offset = 0.5 - lo * scale;
-        // three levels of lerps, each adding at most 5 roundings of magnitude ≤ 2m (the
-        // propagated error of p + t·(q − p) is at most that of its inputs)
-        let value_err = 15.0 * eps * m;
+        let value_err = value_bound(m);
         let (mut exact, mut near) = (0usize, 0usize);
         let mut first: Option<Vec<[f32; LANES]>> = None;
         for path in SimdPath::available() {
@@ -130,31 +172,11 @@ fn stored_values_interpolate_as_the_f64_reference_in_every_lane_on_every_path() 
                 got_all.push(idx);
                 for l in 0..LANES {
                     let ul = [u[0][l], u[1][l], u[2][l]];
-                    let (rv, rpos) = reference(&v, ul);
-                    assert!(
-                        (val[l] as f64 - rv).abs() <= value_err,
-                        "{name} {path} lane {l} at {ul:?}: {} against {rv}",
-                        val[l]
-                    );
-                    // the f32 map v·scale + offset: the value's error times the scale, and
-                    // a few roundings of the position's magnitude (scale and offset rounded
-                    // to f32, the product, the sum)
-                    let pos_err = value_err * scale
-                        + 4.0 * eps * (rv.abs() * scale + offset.abs() + LUT_SIZE as f64);
-                    let want = rpos.floor().clamp(0.0, (LUT_SIZE - 1) as f64);
-                    let got = idx[l] as f64;
-                    // (beyond the table's ends the index clamps: no boundary there)
-                    let inside = rpos > -pos_err && rpos < (LUT_SIZE - 1) as f64 + pos_err;
-                    if !inside || (rpos - rpos.round()).abs() > pos_err {
-                        assert_eq!(
-                            got, want,
-                            "{name} {path} lane {l} at {ul:?}: position {rpos}"
-                        );
-                        exact += 1;
-                    } else {
-                        // within rounding of an entry boundary: either neighbour
-                        assert!((got - want).abs() <= 1.0, "{name} {path} lane {l}");
+                    let what = format!("{name} {path} lane {l}");
+                    if check_lane(&what, &v, ul, val[l], idx[l], value_err) {
                         near += 1;
+                    } else {
+                        exact += 1;
                     }
                 }
             }
@@ -308,6 +330,8 @@ fn stored_volumes_check_their_window_and_need_no_scan() {
         [2.0, 1.0],
         [f64::NAN, 1.0],
         [0.0, f64::INFINITY],
+        [1e-300, 2e-300],
+        [0.0, 1e-40],
     ] {
         assert!(
             Volume::from_voxels([2, 2, 2], [1.0; 3], d(), w).is_err(),
@@ -348,6 +372,96 @@ fn block_ranges_are_the_extremes_of_each_blocks_cells() {
                 }
             }
             assert_eq!((lo, hi), (want_lo, want_hi), "{name} block {b:?}");
+        }
+    }
+}
+
+/// The smallest volumes (2 voxels on an axis, 8 voxels in all), odd sides and two-voxel slabs:
+/// where the 32-bit pair reads of integer voxels sit nearest the end of the data (an 8-bit
+/// volume of 8 voxels has only two places for a 4-byte read). Every cell's corners, its
+/// centre and random positions, in every lane and on every path, against the f64 reference.
+#[test]
+fn small_and_thin_volumes_interpolate_as_the_f64_reference() {
+    for dims in [
+        [2, 2, 2],
+        [3, 2, 2],
+        [2, 3, 2],
+        [2, 2, 3],
+        [5, 2, 2],
+        [2, 7, 2],
+        [3, 3, 3],
+        [1, 4, 4],
+        [4, 4, 1],
+    ] {
+        let n: usize = dims.iter().product();
+        let ints = |seed: u64, lo: i64, hi: i64| -> Vec<i64> {
+            (0..n as u64)
+                .map(|i| lo + (crate::rng::uniform(seed, 1, i, 0) * (hi - lo + 1) as f64) as i64)
+                .map(|v| v.min(hi))
+                .collect()
+        };
+        let stored = [
+            (
+                Voxels::U8(ints(1, 0, 255).iter().map(|&v| v as u8).collect()),
+                [0.0, 255.0],
+            ),
+            (
+                Voxels::U16(ints(2, 0, 65535).iter().map(|&v| v as u16).collect()),
+                [300.0, 60000.0],
+            ),
+            // negative values and a window that clips both ends
+            (
+                Voxels::I16(ints(3, -32768, 32767).iter().map(|&v| v as i16).collect()),
+                [-2000.0, 1000.0],
+            ),
+        ];
+        for (voxels, window) in stored {
+            let Ok(vol) = Volume::from_voxels(dims, [1.0; 3], voxels, window) else {
+                // a side of one voxel has no cell: refused, never read
+                assert!(dims.contains(&1), "{dims:?} refused");
+                continue;
+            };
+            assert!(!dims.contains(&1), "{dims:?} accepted");
+            let v = vol.view();
+            let name = v.voxels().type_name();
+            let m = (0..n)
+                .map(|i| v.voxels().get(i).abs() as f64)
+                .fold(0.0, f64::max);
+            let value_err = value_bound(m);
+            // every voxel centre (the far faces included), then cell centres and random points
+            let mut points: Vec<[f32; 3]> = Vec::new();
+            for k in 0..dims[2] {
+                for j in 0..dims[1] {
+                    for i in 0..dims[0] {
+                        points.push([i as f32, j as f32, k as f32]);
+                        points.push([i as f32 + 0.5, j as f32 + 0.5, k as f32 + 0.5]);
+                    }
+                }
+            }
+            for p in 0..(4 * LANES) as u64 {
+                points.push([0, 1, 2].map(|a| {
+                    (crate::rng::uniform(7, p, a as u64, 0) * (dims[a] - 1) as f64) as f32
+                }));
+            }
+            // inside the box only (a cell centre past the far face is not a sample)
+            points.retain(|u| (0..3).all(|a| u[a] <= (dims[a] - 1) as f32));
+            for path in SimdPath::available() {
+                for chunk in points.chunks(LANES) {
+                    let mut u = [[0f32; LANES]; 3];
+                    for l in 0..LANES {
+                        let q = chunk[l % chunk.len()];
+                        for a in 0..3 {
+                            u[a][l] = q[a];
+                        }
+                    }
+                    let (val, idx) = fetch_packet(&v, path, &u);
+                    for l in 0..LANES {
+                        let ul = [u[0][l], u[1][l], u[2][l]];
+                        let what = format!("{dims:?} {name} {path}");
+                        check_lane(&what, &v, ul, val[l], idx[l], value_err);
+                    }
+                }
+            }
         }
     }
 }
