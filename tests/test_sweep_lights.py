@@ -37,7 +37,8 @@ def test_a_lit_scene_sweeps_the_same_on_a_local_cluster_as_serially(tmp_path):
     assert (serial.rmse > 0).all()
 
 
-def test_a_reference_of_no_samples_is_a_usage_error():
-    bad = {"grid": [{**_LIT, "methods": ["interleaved"], "reference_spp": 0}]}
-    with pytest.raises(UsageError, match="reference_spp must be at least 1"):
+@pytest.mark.parametrize("spp", [0, -4, [64, 128], "64-128", True, 64.0])
+def test_a_reference_of_no_samples_or_several_is_a_usage_error(spp):
+    bad = {"grid": [{**_LIT, "methods": ["interleaved"], "reference_spp": spp}]}
+    with pytest.raises(UsageError, match="reference_spp must be one integer, at least 1"):
         sweep.expand(bad)

@@ -296,3 +296,41 @@ def test_window_and_builtins():
         gv.load_volume("mlobb:1")
     with pytest.raises(FileNotFoundError):
         gv.load_volume("no-such-file.nrrd")
+
+
+def test_the_read_only_view_stays_read_only_through_other_views():
+    v = gv.Volume.from_array(np.arange(27, dtype=np.int16).reshape(3, 3, 3) - 13)
+    for view in (np.asarray(v.data), np.frombuffer(v.data, np.uint8), v.data.view(np.uint16),
+                 np.ndarray(v.data.shape, v.data.dtype, buffer=v.data),
+                 np.lib.stride_tricks.as_strided(v.data, writeable=True)):
+        with pytest.raises(ValueError, match="read-only"):
+            view[(0,) * view.ndim] = 1
+    assert v.data.min() == -13 and v.block_ranges().tolist() == [[-13.0, 13.0]]
+
+
+def test_a_window_of_one_value_is_refused_unless_nothing_lies_above_it():
+    v = gv.Volume.from_array(np.arange(27, dtype=np.uint16).reshape(3, 3, 3))
+    with pytest.raises(UsageError, match="high end must exceed"):
+        v.window = (10.0, 10.0)  # values above would render, normalised() says 0 everywhere
+    const = gv.Volume.from_array(np.full((2, 3, 4), 7, np.uint16))
+    assert const.window == (7.0, 7.0) and const.normalised().max() == 0.0
+    img = gv.render_volume(const, tf="phantom", planes=8, size=(8, 8))
+    zero = gv.render_volume(gv.Volume.from_array(np.zeros((2, 3, 4), np.float32), window=(0, 1)),
+                            tf="phantom", planes=8, size=(8, 8))
+    assert np.array_equal(img, zero)  # every voxel at the window's low end: the LUT's entry 0
+
+
+def test_values_float32_cannot_resolve_in_their_window_are_normalised_in_float64():
+    # float64 and int32 values far from 0 with a narrow range: as float32 they would collapse
+    # onto a few values (float32's spacing at 1e6 is 1/16, at 2e9 it is 256)
+    for a in (1e6 + np.linspace(0.0, 1e-3, 27).reshape(3, 3, 3),
+              (2_000_000_000 + np.arange(27, dtype=np.int64) * 3).astype(np.int32).reshape(3, 3, 3)):
+        v = gv.Volume.from_array(a)
+        lo, hi = float(a.min()), float(a.max())
+        assert v.window == (0.0, 1.0) and v.meta["window"] == [lo, hi]
+        want = (a.astype(np.float64) - lo) / (hi - lo)
+        assert np.abs(v.normalised() - want).max() < 1e-6  # float32 rounding of [0, 1] only
+    # in range, a wide type stays in float32 as it is
+    small = np.arange(27, dtype=np.int32).reshape(3, 3, 3) * 37
+    v = gv.Volume.from_array(small)
+    assert v.data.dtype == np.float32 and np.array_equal(v.data, small) and v.window == (0.0, 962.0)

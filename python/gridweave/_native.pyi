@@ -80,6 +80,7 @@ def builtin_scenes() -> list[tuple[str, str]]: ...
 VOLUME_METHODS: list[str]
 DEPTH_OFFSETS: list[str]
 MAX_VOXELS: int
+LUT_SIZE: int
 
 def volume_name(kind: str, name: str) -> str: ...
 class StoredVolume:

@@ -155,9 +155,10 @@ def expand(config: dict[str, Any]) -> list[Cell]:
             filt = "box"
         else:
             view_s = ""
-            ref = _ints(g.get("reference_spp", 0), "reference_spp")[0]
-            if "reference_spp" in g and ref < 1:
-                raise UsageError(f"grid {i + 1}: reference_spp must be at least 1, got {ref}")
+            ref = g.get("reference_spp", 0)
+            if "reference_spp" in g and not (isinstance(ref, int) and not isinstance(ref, bool) and ref >= 1):
+                # one reference per grid: a list would silently keep its first entry
+                raise UsageError(f"grid {i + 1}: reference_spp must be one integer, at least 1, got {ref!r}")
             filt = str(g.get("filter", "box"))
         for name in names:
             for m in methods:

@@ -97,7 +97,10 @@ class Volume:
         a = storable(self.data)
         if not (np.isfinite(lo) and np.isfinite(hi)) or hi < lo:
             raise UsageError(f"a volume's window needs finite low <= high, got {lo}, {hi}")
-        try:  # a constant volume's window (low == high) maps everything to 0
+        if hi == lo and a.size and float(a.max()) > lo:
+            # (normalised() maps everything to 0 then; a wider window would render values above)
+            raise UsageError(f"the window's high end must exceed its low end, got {lo}, {hi}")
+        try:  # a constant volume's window (low == high): every value is at most low, index 0
             stored = _native.StoredVolume(a, (lo, hi if hi > lo else lo + max(1.0, abs(lo))))
         except ValueError as e:
             raise FormatError(f"{self.name}: {e}") from None
@@ -254,8 +257,14 @@ class Volume:
             raise UsageError(f"the window's high end must exceed its low end, got {lo}, {hi}")
         dt = a.dtype.newbyteorder("=") if a.dtype.byteorder in ("=", "|") else a.dtype
         # float32 is kept unless its values reach so far that differences would overflow
-        wide = max(abs(lo_v), abs(hi_v), abs(lo), abs(hi), hi - lo) > float(np.finfo(np.float32).max) / 4
-        if not wide:
+        reach = max(abs(lo_v), abs(hi_v), abs(lo), abs(hi))
+        wide = max(reach, hi - lo) > float(np.finfo(np.float32).max) / 4
+        # a type converted to float32 (float64, wide integers) whose window is too narrow for
+        # float32's spacing at the values' magnitude to tell the LUT's entries apart is
+        # normalised in float64 instead (float32 input has that spacing already)
+        coarse = storable_type(a.dtype) == np.float32 and a.dtype != np.float32 and \
+            reach * float(np.finfo(np.float32).eps) > (hi - lo) / _native.LUT_SIZE
+        if not (wide or coarse):
             out = storable(a)
             if bad:  # NaN to the window's low end (0 after normalisation), in a copy
                 out = np.where(np.isfinite(out), out, np.float32(lo)).astype(np.float32)
@@ -286,15 +295,25 @@ def storable(a: np.ndarray) -> np.ndarray:
     ('<u2', 'float32')
     """
     a = np.asarray(a)
-    if a.dtype.kind not in "iuf":
-        raise FormatError(f"volume values must be integers or floats, got type {a.dtype}")
-    if a.dtype == np.int8:
-        t: Any = np.int16
-    elif a.dtype.kind in "ui" and a.dtype.itemsize <= 2:
-        t = a.dtype.newbyteorder("=")
-    else:
-        t = np.float32
-    return np.ascontiguousarray(a, dtype=t)
+    return np.ascontiguousarray(a, dtype=storable_type(a.dtype))
+
+
+def storable_type(dt: np.dtype) -> np.dtype:
+    """The type :func:`storable` keeps values of type ``dt`` in.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> [storable_type(np.dtype(t)).str for t in ("i1", ">u2", "<i2", "i4", "f8")]
+    ['<i2', '<u2', '<i2', '<f4', '<f4']
+    """
+    if dt.kind not in "iuf":
+        raise FormatError(f"volume values must be integers or floats, got type {dt}")
+    if dt == np.int8:
+        return np.dtype(np.int16)
+    if dt.kind in "ui" and dt.itemsize <= 2:
+        return dt.newbyteorder("=")
+    return np.dtype(np.float32)
 
 
 # ---------------------------------------------------------------- built-ins
@@ -322,8 +341,9 @@ def load_volume(path: str | os.PathLike[str], *, dims: tuple[int, int, int] | No
                 spacing: tuple[float, float, float] | None = None, window: tuple[float, float] | None = None,
                 nan: str = "error", key: str | None = None, tf: str | None = None,
                 volume_index: int | None = None, allow_external: bool = False) -> Volume:
-    """Load a volume file, or a built-in (``mlobb``, ``phantom``, ``mlobb:81``), normalised to [0, 1]
-    and brought to the canonical RAS+ frame (:mod:`gridweave.io.orientation`: the array's x, y, z
+    """Load a volume file, or a built-in (``mlobb``, ``phantom``, ``mlobb:81``), in its stored type
+    with its window (the data's range unless ``window`` is given; :meth:`Volume.from_array`),
+    brought to the canonical RAS+ frame (:mod:`gridweave.io.orientation`: the array's x, y, z
     point Right, Anterior, Superior; the file's own affine is kept in ``meta["affine"]``).
 
     Formats by name (see :func:`gridweave.io.volumes.read_volume_file`): ``.nrrd``/``.nhdr`` (NRRD),

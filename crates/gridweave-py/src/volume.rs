@@ -336,6 +336,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("VOLUME_METHODS", METHODS.map(method_name).to_vec())?;
     m.add("DEPTH_OFFSETS", DepthOffsets::NAMES.to_vec())?;
     m.add("MAX_VOXELS", volume::MAX_VOXELS)?;
+    m.add("LUT_SIZE", volume::LUT_SIZE)?;
     m.add_function(wrap_pyfunction!(volume_name, m)?)?;
     m.add_function(wrap_pyfunction!(render_volume, m)?)?;
     m.add_class::<StoredVolume>()?;
