@@ -221,8 +221,9 @@ class Volume:
 
         uint8, uint16, int16 and float32 values are kept in their type (the window is folded into the
         transfer function's lookup), other types converted once (:func:`storable`); float values so
-        large that their differences would overflow float32 are normalised to [0, 1] instead (window
-        (0, 1)). With ``nan="zero"``, NaN voxels of float data become the window's low end.
+        large that their differences would overflow float32, and values of other types that float32
+        cannot resolve within their window, are normalised to [0, 1] in float64 instead (window (0, 1)).
+        With ``nan="zero"``, NaN voxels of float data become the window's low end.
 
         Examples
         --------
