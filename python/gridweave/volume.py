@@ -210,7 +210,15 @@ class Volume:
 
     @property
     def nbytes(self) -> int:
-        """Size of the stored values, in bytes."""
+        """Size of the stored values, in bytes.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> v = Volume.from_array(np.zeros((2, 3, 4), np.uint16))
+        >>> v.nbytes, v.nbytes_float32
+        (48, 96)
+        """
         return int(self.data.nbytes)
 
     @classmethod

@@ -222,8 +222,7 @@ fn check(
     // the LUT map's scale (LUT_SIZE − 1)/(hi − lo) must be a positive normal f32 (a window
     // narrower than about 2^-116 would give an infinite one, and 0·∞ = NaN positions)
     let scale = (LUT_SIZE - 1) as f64 / (hi - lo);
-    if !(lo.is_finite() && hi.is_finite() && hi > lo && scale.is_finite())
-        || !(scale as f32).is_finite()
+    if !(lo.is_finite() && hi.is_finite() && hi > lo && (scale as f32).is_finite())
         || (scale as f32) < f32::MIN_POSITIVE
         || (lo * scale).abs() > 1e30
     {
