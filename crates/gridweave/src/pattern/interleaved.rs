@@ -53,6 +53,21 @@ const MOVES_PER_PIXEL: usize = 2048;
 const WORK_BUDGET: (f64, f64) = (4e6, 2.4e8);
 /// Moves between two checks of the watch.
 const MOVES_PER_CHECK: usize = 1024;
+/// Share of the moves that move one point of a pixel within its cell of the spp × spp grid of
+/// strata (the others: half fresh keys, half swaps). Fresh keys alone only pick among
+/// Owen-scrambled sets; moving single points refines a set past what any key gives.
+const JITTER_SHARE: f64 = 0.5;
+/// Half of the point moves are steps of at most this much of the cell (the others redraw
+/// the point anywhere in its cell).
+const JITTER_STEP: f64 = 0.25;
+/// Weight of the repulsion of the samples of neighbouring pixels, relative to the edge
+/// energy at the start: it keeps the union of the pixels' sets uniform across pixel borders,
+/// which lowers the visible error of edges that the few test edges of one pixel do not
+/// cover. Much more (10) makes the tile nearly regular and aliases periodic textures.
+const REPULSION: f64 = 1.0;
+/// Width of the Gaussian repulsion, in units of the hexagonal packing distance of spp
+/// samples per pixel.
+const REPULSION_SIGMA: f32 = 0.3;
 /// Patterns kept in the process-wide cache.
 const CACHE_SIZE: usize = 32;
 
@@ -69,6 +84,17 @@ struct Crossing {
     shift: [f32; MOVING_DIMS],
     /// Exact covered area of the pixel (averaged over the moving dimensions).
     area: f32,
+}
+
+/// The moves of the key search.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Move {
+    /// A fresh scrambling key for one pixel.
+    Key,
+    /// The sets of two pixels exchanged.
+    Swap,
+    /// One point of one pixel moved within its strata.
+    Jitter,
 }
 
 /// The coordinates of one sample the search tests: position in the pixel, then dimensions
@@ -196,6 +222,7 @@ struct Search {
     by_class: Vec<usize>,
     /// The autocorrelation of the Gaussian, indexed by Δ + 2R.
     acf: Vec<f64>,
+    sigma: f32,
 }
 
 impl Search {
@@ -216,6 +243,7 @@ impl Search {
             of_class: Vec::new(),
             by_class: Vec::new(),
             acf: autocorrelation(),
+            sigma: REPULSION_SIGMA * (2.0 / (3f32.sqrt() * spp as f32)).sqrt(),
         };
         s.lay_edges(edges, Stream::new(seed, 0xed6e));
         let mut idx: Vec<u32> = (0..s.crossings.len() as u32).collect();
@@ -426,12 +454,20 @@ impl Search {
             .map(|x| Self::error(x, &pts[x.class as usize]))
             .collect();
         let e0 = self.energy_of(&err);
+        let rep0 = self.total_repulsion(&pts);
+        let w_rep = if rep0 > 0.0 {
+            REPULSION * e0 / rep0
+        } else {
+            0.0
+        };
         let mut rng = Stream::new(self.seed, KEY_STREAM);
         let mut delta = vec![0f32; self.crossings.len()];
         let mut changed: Vec<u32> = Vec::new();
         let mut touched: Vec<u32> = Vec::new();
         let mut marked = vec![false; self.by_edge.len()];
         let mut cand_a: Vec<Sample> = Vec::new();
+        let mut cand_full: Vec<f64> = Vec::new();
+        let mut cand_b: Vec<Sample> = Vec::new();
         let mut draws = vec![1u64; classes];
         watch.add_work(self.moves.div_ceil(MOVES_PER_CHECK) as u64);
         for step in 0..self.moves {
@@ -439,23 +475,38 @@ impl Search {
                 watch.advance(1)?;
             }
             let a = rng.below(classes);
-            let swap = classes > 1 && rng.next_f64() < 0.5;
-            let b = if swap { rng.below(classes) } else { a };
-            if swap && a == b {
-                continue;
-            }
-            let new_key_a = if swap {
-                0
+            let u = rng.next_f64();
+            // a fresh key for pixel a, a swap of two pixels' sets, or one point of a moved
+            let kind = if u < JITTER_SHARE {
+                Move::Jitter
+            } else if classes > 1 && u < JITTER_SHARE + 0.5 * (1.0 - JITTER_SHARE) {
+                Move::Swap
             } else {
-                let k = self.key(a, draws[a]);
-                draws[a] += 1;
-                k
+                Move::Key
             };
-            if swap {
-                cand_a.clone_from(&pts[b]);
-            } else {
-                self.positions(new_key_a, &mut cand_a);
+            let mut b = a;
+            let mut new_key_a = 0;
+            match kind {
+                Move::Key => {
+                    new_key_a = self.key(a, draws[a]);
+                    draws[a] += 1;
+                    self.positions(new_key_a, &mut cand_a);
+                }
+                Move::Swap => {
+                    b = rng.below(classes);
+                    if a == b {
+                        continue;
+                    }
+                    cand_a.clone_from(&pts[b]);
+                    cand_b.clone_from(&pts[a]);
+                }
+                Move::Jitter => {
+                    cand_full.clone_from(&full[a]);
+                    self.jitter(&mut cand_full, &mut rng);
+                    self.samples_into(&cand_full, &mut cand_a);
+                }
             }
+            let two = kind == Move::Swap;
             let mut visit = |class: usize, cand: &[Sample]| {
                 for &i in &self.of_class[self.by_class[class]..self.by_class[class + 1]] {
                     let x = &self.crossings[i as usize];
@@ -472,8 +523,8 @@ impl Search {
                 }
             };
             visit(a, &cand_a);
-            if swap {
-                visit(b, &pts[a]);
+            if two {
+                visit(b, &cand_b);
             }
             // Σ_i d_i Σ_j (2 e_j + d_j) A_ij over the changed crossings i of each edge
             let mut d_energy = 0f64;
@@ -489,6 +540,14 @@ impl Search {
                     }
                 }
             }
+            if w_rep > 0.0 {
+                let d_rep = if two {
+                    self.two_repulsion(&mut pts, [a, b], &mut cand_a, &mut cand_b)
+                } else {
+                    self.replace_repulsion(&pts, a, &cand_a)
+                };
+                d_energy += w_rep * d_rep;
+            }
             let accept = d_energy < 0.0;
             for &i in &changed {
                 if accept {
@@ -502,17 +561,123 @@ impl Search {
             changed.clear();
             touched.clear();
             if accept {
-                if swap {
-                    full.swap(a, b);
-                    pts.swap(a, b);
-                } else {
-                    full[a] = self.local_points(new_key_a);
-                    std::mem::swap(&mut pts[a], &mut cand_a);
+                match kind {
+                    Move::Key => {
+                        full[a] = self.local_points(new_key_a);
+                        std::mem::swap(&mut pts[a], &mut cand_a);
+                    }
+                    Move::Swap => {
+                        full.swap(a, b);
+                        pts.swap(a, b);
+                    }
+                    Move::Jitter => {
+                        std::mem::swap(&mut full[a], &mut cand_full);
+                        std::mem::swap(&mut pts[a], &mut cand_a);
+                    }
                 }
             }
         }
         let e1 = self.energy_of(&err);
         Ok((self.points(&full), e0, e1))
+    }
+
+    /// Gaussian repulsion of two samples (dx, dy) pixels apart, cut off at 1 px.
+    #[inline]
+    fn kernel(&self, dx: f32, dy: f32) -> f64 {
+        let d2 = dx * dx + dy * dy;
+        if d2 > 1.0 {
+            return 0.0;
+        }
+        f64::from((-d2 / (2.0 * self.sigma * self.sigma)).exp())
+    }
+
+    /// The repulsion between `set`, placed in pixel class `c`, and the samples of the 3 × 3
+    /// pixels around it (wrapped around the tile, as the tiled basis is), leaving out the
+    /// classes `skip`, plus the pairs within `set`.
+    fn repulsion_of(&self, pts: &[Vec<Sample>], c: usize, set: &[Sample], skip: &[usize]) -> f64 {
+        let [cx, cy] = self.cells;
+        let (ci, cj) = ((c % cx) as i64, (c / cx) as i64);
+        let mut sum = 0.0;
+        for dy in -1i64..=1 {
+            for dx in -1i64..=1 {
+                let q = (cj + dy).rem_euclid(cy as i64) as usize * cx
+                    + (ci + dx).rem_euclid(cx as i64) as usize;
+                if q != c && skip.contains(&q) {
+                    continue;
+                }
+                let own = q == c;
+                let other: &[Sample] = if own { set } else { &pts[q] };
+                // a copy of the own pixel one tile away is met from both sides: half each
+                let w = if own && (dx, dy) != (0, 0) { 0.5 } else { 1.0 };
+                for (i, p) in set.iter().enumerate() {
+                    for (j, o) in other.iter().enumerate() {
+                        if own && (dx, dy) == (0, 0) && j <= i {
+                            continue;
+                        }
+                        let (ox, oy) = (o[0] + dx as f32 - p[0], o[1] + dy as f32 - p[1]);
+                        sum += w * self.kernel(ox, oy);
+                    }
+                }
+            }
+        }
+        sum
+    }
+
+    /// The repulsion of the whole tile, up to a factor (pairs of two classes count twice):
+    /// only its ratio to the edge energy is used.
+    fn total_repulsion(&self, pts: &[Vec<Sample>]) -> f64 {
+        (0..pts.len())
+            .map(|c| self.repulsion_of(pts, c, &pts[c], &[]))
+            .sum()
+    }
+
+    /// The change of the repulsion when pixel a gets the set `cand`.
+    fn replace_repulsion(&self, pts: &[Vec<Sample>], a: usize, cand: &[Sample]) -> f64 {
+        self.repulsion_of(pts, a, cand, &[]) - self.repulsion_of(pts, a, &pts[a], &[])
+    }
+
+    /// The change of the repulsion when pixels a and b get the sets `ca` and `cb`.
+    fn two_repulsion(
+        &self,
+        pts: &mut [Vec<Sample>],
+        [a, b]: [usize; 2],
+        ca: &mut Vec<Sample>,
+        cb: &mut Vec<Sample>,
+    ) -> f64 {
+        let pair = |pts: &[Vec<Sample>]| {
+            self.repulsion_of(pts, a, &pts[a], &[]) + self.repulsion_of(pts, b, &pts[b], &[a])
+        };
+        let before = pair(pts);
+        std::mem::swap(&mut pts[a], ca);
+        std::mem::swap(&mut pts[b], cb);
+        let after = pair(pts);
+        std::mem::swap(&mut pts[a], ca);
+        std::mem::swap(&mut pts[b], cb);
+        after - before
+    }
+
+    /// Moves one point of a pixel's local points within its cell of the spp × spp grid of
+    /// strata of the position (so every stratum count of the set is kept).
+    fn jitter(&self, local: &mut [f64], rng: &mut Stream) {
+        let k = rng.below(self.spp);
+        let s = self.spp as f64;
+        let local_move = rng.next_f64() < 0.5;
+        for j in 0..2 {
+            let x = &mut local[k * self.dims + j];
+            let cell = (*x * s).floor().min(s - 1.0);
+            let mut t = *x * s - cell;
+            if local_move {
+                t += JITTER_STEP * (rng.next_f64() - 0.5);
+                t = t.abs();
+                if t >= 1.0 {
+                    t = 2.0 - t;
+                }
+                t = t.clamp(0.0, 1.0 - 1e-9);
+            } else {
+                t = rng.next_f64();
+            }
+            *x = (cell + t) / s;
+        }
     }
 
     /// The spp points of scrambling `key` in every dimension, in the pixel's own coordinates.
@@ -529,16 +694,20 @@ impl Search {
 
     /// The coordinates the search tests of local points.
     fn samples_of(&self, local: &[f64]) -> Vec<Sample> {
-        local
-            .chunks(self.dims)
-            .map(|q| {
-                let mut s = [0.5f32; 2 + MOVING_DIMS];
-                for (j, v) in s.iter_mut().enumerate().take(self.dims) {
-                    *v = q[j] as f32;
-                }
-                s
-            })
-            .collect()
+        let mut out = Vec::new();
+        self.samples_into(local, &mut out);
+        out
+    }
+
+    fn samples_into(&self, local: &[f64], out: &mut Vec<Sample>) {
+        out.clear();
+        out.extend(local.chunks(self.dims).map(|q| {
+            let mut s = [0.5f32; 2 + MOVING_DIMS];
+            for (j, v) in s.iter_mut().enumerate().take(self.dims) {
+                *v = q[j] as f32;
+            }
+            s
+        }));
     }
 
     /// The start of the search in more than two dimensions where spp and the tile's sides are
