@@ -395,6 +395,12 @@ impl Search {
     /// points binned into the pixels of the tile.
     #[cfg(test)]
     fn energy_of_pattern(&self, p: &[f64]) -> f64 {
+        self.energy(&self.sets_of_pattern(p))
+    }
+
+    /// The per-class sample sets of a tile's pattern (row-major, `self.dims` wide).
+    #[cfg(test)]
+    fn sets_of_pattern(&self, p: &[f64]) -> Vec<Vec<Sample>> {
         let [cx, cy] = self.cells;
         let mut pts: Vec<Vec<Sample>> = vec![Vec::new(); cx * cy];
         for q in p.chunks(self.dims) {
@@ -407,7 +413,17 @@ impl Search {
             }
             pts[y as usize * cx + x as usize].push(s);
         }
-        self.energy(&pts)
+        pts
+    }
+
+    /// The errors of every crossing of these edges under a tile's pattern.
+    #[cfg(test)]
+    fn errors_of_pattern(&self, p: &[f64]) -> Vec<f32> {
+        let pts = self.sets_of_pattern(p);
+        self.crossings
+            .iter()
+            .map(|x| Self::error(x, &pts[x.class as usize]))
+            .collect()
     }
 
     /// The energy of per-class sample sets `pts` on these edges.
@@ -980,6 +996,77 @@ mod tests {
         let s = Search::new(n, d, seed, [m, m]);
         let start: Vec<Vec<f64>> = (0..m * m).map(|c| s.local_points(s.key(c, 0))).collect();
         held.energy_of_pattern(&s.points(&start))
+    }
+
+    /// The correlation of the errors of 4-neighbouring pixels on the edges of `held`,
+    /// ρ = mean over edges of Σ_pairs e_p e_q / mean of Σ_crossings e_p² × (crossings /
+    /// pairs), and its standard error: the edges are independent draws, so the ratio
+    /// estimator's error follows from the spread of the per-edge residuals
+    /// P_e − ρ Q_e (the delta method).
+    fn neighbour_correlation(held: &Search, p: &[f64]) -> (f64, f64) {
+        let err = held.errors_of_pattern(p);
+        let edges = held.by_edge.len() - 1;
+        let (mut pe, mut qe) = (vec![0.0; edges], vec![0.0; edges]);
+        let (mut pairs, mut cross) = (0usize, 0usize);
+        for e in 0..edges {
+            let r = held.by_edge[e]..held.by_edge[e + 1];
+            for i in r.clone() {
+                qe[e] += (err[i] as f64).powi(2);
+                cross += 1;
+                for j in r.clone() {
+                    let (a, b) = (held.crossings[i].at, held.crossings[j].at);
+                    let d = ((a[0] - b[0]) as i32).abs() + ((a[1] - b[1]) as i32).abs();
+                    if d == 1 {
+                        pe[e] += 0.5 * err[i] as f64 * err[j] as f64; // each pair seen twice
+                        pairs += 1;
+                    }
+                }
+            }
+        }
+        let n = edges as f64;
+        let scale = cross as f64 / (pairs as f64 / 2.0);
+        let (mp, mq) = (pe.iter().sum::<f64>() / n, qe.iter().sum::<f64>() / n);
+        let rho = mp / mq;
+        let var = pe
+            .iter()
+            .zip(&qe)
+            .map(|(p, q)| (p - rho * q).powi(2))
+            .sum::<f64>()
+            / (n - 1.0);
+        (rho * scale, (var / n).sqrt() / mq * scale)
+    }
+
+    #[test]
+    fn neighbouring_pixels_have_anti_correlated_errors_on_unseen_edges() {
+        // Fresh keys scramble every pixel independently and without bias: over patterns,
+        // their neighbour correlation has mean 0 (one pattern's is not 0: its 16 pixels are
+        // one draw). The searched patterns' must lie below by more than the spread of the
+        // paired differences allows by chance.
+        let (spp, m) = (4usize, 4usize);
+        let n = spp * m * m;
+        let seeds = 6u64;
+        let (mut fresh, mut diff) = (Vec::new(), Vec::new());
+        for seed in 0..seeds {
+            let held = Search::new(n, 2, 2000 + seed, [m, m]);
+            let s = Search::new(n, 2, seed, [m, m]);
+            let start: Vec<Vec<f64>> = (0..m * m).map(|c| s.local_points(s.key(c, 0))).collect();
+            let (r0, _) = neighbour_correlation(&held, &s.points(&start));
+            let (r1, se1) = neighbour_correlation(&held, &s.run(Watch::none()).unwrap());
+            eprintln!("seed {seed}: fresh {r0:.4}, searched {r1:.4} ± {se1:.4}");
+            fresh.push(r0);
+            diff.push(r1 - r0);
+        }
+        let mean_sd = |v: &[f64]| {
+            let k = v.len() as f64;
+            let mu = v.iter().sum::<f64>() / k;
+            let var = v.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / (k - 1.0);
+            (mu, (var / k).sqrt())
+        };
+        let (f, sf) = mean_sd(&fresh);
+        let (d, sd) = mean_sd(&diff);
+        eprintln!("fresh {f:.4} ± {sf:.4}, searched − fresh {d:.4} ± {sd:.4}");
+        assert!(f.abs() < 4.0 * sf, "fresh keys: {f} ± {sf}");
+        assert!(d + 4.0 * sd < 0.0, "searched − fresh: {d} ± {sd}");
     }
 
     #[test]
