@@ -68,6 +68,16 @@ const REPULSION: f64 = 1.0;
 /// Width of the Gaussian repulsion, in units of the hexagonal packing distance of spp
 /// samples per pixel.
 const REPULSION_SIGMA: f32 = 0.3;
+/// Weight of the 1-D repulsion of the projections beside the 2-D one: the y of the samples of
+/// a row of pixels (the x of a column) keep apart, so that neighbouring pixels take
+/// complementary strata, as one net over the tile would give them. Edges and stripes near an
+/// axis (drawings, perspective planes) cross a row of pixels at nearly the same height,
+/// and there the errors of complementary strata cancel. Much more (0.3) loses what the free
+/// per-pixel sets gain on edges at other angles.
+const PROJECTION: f64 = 0.03;
+/// Width of the 1-D repulsion, in units of the spacing 1 / (3 spp) of the projections of
+/// three pixels.
+const PROJECTION_SIGMA: f32 = 0.8;
 /// Patterns kept in the process-wide cache.
 const CACHE_SIZE: usize = 32;
 
@@ -222,7 +232,10 @@ struct Search {
     by_class: Vec<usize>,
     /// The autocorrelation of the Gaussian, indexed by Δ + 2R.
     acf: Vec<f64>,
+    /// Width of the 2-D repulsion, in pixels.
     sigma: f32,
+    /// Width of the 1-D repulsion of the projections, in pixels.
+    sigma1: f32,
 }
 
 impl Search {
@@ -244,6 +257,7 @@ impl Search {
             by_class: Vec::new(),
             acf: autocorrelation(),
             sigma: REPULSION_SIGMA * (2.0 / (3f32.sqrt() * spp as f32)).sqrt(),
+            sigma1: PROJECTION_SIGMA / (3.0 * spp as f32),
         };
         s.lay_edges(edges, Stream::new(seed, 0xed6e));
         let mut idx: Vec<u32> = (0..s.crossings.len() as u32).collect();
@@ -607,6 +621,12 @@ impl Search {
         f64::from((-d2 / (2.0 * self.sigma * self.sigma)).exp())
     }
 
+    /// Gaussian repulsion of two projections d pixels apart.
+    #[inline]
+    fn kernel1(&self, d: f32) -> f64 {
+        f64::from((-d * d / (2.0 * self.sigma1 * self.sigma1)).exp())
+    }
+
     /// The repulsion between `set`, placed in pixel class `c`, and the samples of the 3 × 3
     /// pixels around it (wrapped around the tile, as the tiled basis is), leaving out the
     /// classes `skip`, plus the pairs within `set`.
@@ -632,6 +652,13 @@ impl Search {
                         }
                         let (ox, oy) = (o[0] + dx as f32 - p[0], o[1] + dy as f32 - p[1]);
                         sum += w * self.kernel(ox, oy);
+                        // samples of one row of pixels repel in y, of one column in x
+                        if dy == 0 {
+                            sum += w * PROJECTION * self.kernel1(oy);
+                        }
+                        if dx == 0 {
+                            sum += w * PROJECTION * self.kernel1(ox);
+                        }
                     }
                 }
             }
