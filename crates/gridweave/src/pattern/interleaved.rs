@@ -5,9 +5,9 @@
 //! two, so each pixel alone anti-aliases an edge as well as a pattern made for one pixel).
 //! The keys are then chosen so that the errors of neighbouring pixels cancel under the eye's
 //! low-pass, as Heitz, Belcour, Ostromoukhov, Coeurjolly and Iehl (2019) do for their
-//! screen-space tiles: a deterministic local search (replace one pixel's key by a fresh one, or
-//! swap the keys of two pixels; keep the move when the energy drops) over a fixed set of test
-//! integrands.
+//! screen-space tiles: a deterministic local search (replace one pixel's key by a fresh one,
+//! swap the sets of two pixels, or move one point of a pixel within its strata; keep the move
+//! when the energy drops) over a fixed set of test integrands.
 //!
 //! The energy is the measure the images are judged by. Each integrand is a straight edge laid
 //! across the tile through a random point, followed over the (2R + 1)² pixels around it (the
@@ -19,6 +19,12 @@
 //! the edge also moves with the sample's time, lens or light coordinates (dimensions 2, 3, 4):
 //! it is shifted by Σ_j a_j (x_j − ½) pixels along its normal, a moving, defocused or
 //! penumbral edge, whose exact pixel value is its area averaged over those coordinates.
+//!
+//! Beside the edges, a repulsion of the samples of neighbouring pixels (a Gaussian of their
+//! distance across pixel borders, and a 1-D one of the y of a pixel row and the x of a pixel
+//! column) keeps the union of the sets uniform and gives neighbouring pixels complementary
+//! strata, as one net over the tile would: a few test edges per pixel cannot see that, but the
+//! error of every edge near an axis and of sub-pixel stripes depends on it.
 use super::lowdisc::{directions, owen_scramble, sobol_bits, SOBOL_MAX_DIMS};
 use crate::error::{invalid, Result};
 use crate::rng::{hash4, Stream};
@@ -1108,7 +1114,7 @@ mod tests {
                 searched += held.energy_of_pattern(&p);
                 random += random_keys_energy(&held, n, d, m, seed);
             }
-            // measured: 0.77 (spp 4, tile 4) and 0.88 (spp 16, tile 2, moving edges)
+            // measured: 0.71 (spp 4, tile 4) and 0.91 (spp 16, tile 2, moving edges)
             assert!(
                 searched < 0.92 * random,
                 "spp {spp} tile {m} dims {d}: {searched} against {random}"
