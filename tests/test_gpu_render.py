@@ -25,15 +25,23 @@ needs_gpu = pytest.mark.skipif(not gpu.available(), reason="no GPU adapter (inst
 @pytest.mark.parametrize("scene", ["siemens-star", "checkerboard", "wheel", "cubes"])
 @pytest.mark.parametrize("method", ["accumulation", "interleaved"])
 def test_gpu_matches_cpu(scene, method):
-    kw = {"method": method, "spp": 4, "tile": 2, "size": (64, 48), "seed": 3}
-    a = gridweave.render(scene, backend="gpu", **kw)
-    b = gridweave.render(scene, backend="cpu", **kw)
-    diff = np.abs(a - b)[..., :3].max(axis=2)
     # Only pixels holding a sample next to an edge may differ, each by (differing samples) /
     # (samples in the pixel) of a colour step; edge samples are a small share of all samples.
-    assert np.mean(diff > 0) < 0.10, np.mean(diff > 0)
-    assert float(diff.mean()) < 0.01
-    assert abs(float(a[..., :3].mean() - b[..., :3].mean())) < 5e-3
+    # How many samples lie that close to an edge is a matter of chance (on the checkerboard's
+    # far field, 0.005-0.014 of mean difference over seeds 0-7 with either pattern), so the
+    # measures are averaged over four seeds.
+    shares, means, offsets = [], [], []
+    for seed in range(4):
+        kw = {"method": method, "spp": 4, "tile": 2, "size": (64, 48), "seed": seed}
+        a = gridweave.render(scene, backend="gpu", **kw)
+        b = gridweave.render(scene, backend="cpu", **kw)
+        diff = np.abs(a - b)[..., :3].max(axis=2)
+        shares.append(np.mean(diff > 0))
+        means.append(float(diff.mean()))
+        offsets.append(abs(float(a[..., :3].mean() - b[..., :3].mean())))
+    assert np.mean(shares) < 0.10, shares
+    assert np.mean(means) < 0.01, means
+    assert np.mean(offsets) < 5e-3, offsets
 
 
 @needs_gpu

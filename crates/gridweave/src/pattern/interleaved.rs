@@ -84,6 +84,11 @@ const PROJECTION: f64 = 0.03;
 /// Width of the 1-D repulsion, in units of the spacing 1 / (3 spp) of the projections of
 /// three pixels.
 const PROJECTION_SIGMA: f32 = 0.8;
+/// The repulsion acts on sets of at most this many samples a pixel: a move of a whole set
+/// costs spp² kernel evaluations for each of the 9 pixels around it, which beyond would
+/// outweigh the edges (and delay the watch); there the pixel's own fine strata keep its
+/// samples apart.
+const REPULSION_MAX_SPP: usize = 16;
 /// Patterns kept in the process-wide cache.
 const CACHE_SIZE: usize = 32;
 
@@ -490,8 +495,12 @@ impl Search {
             .map(|x| Self::error(x, &pts[x.class as usize]))
             .collect();
         let e0 = self.energy_of(&err);
-        let rep0 = self.total_repulsion(&pts);
-        let w_rep = if rep0 > 0.0 {
+        let rep0 = if self.spp <= REPULSION_MAX_SPP {
+            self.total_repulsion(&pts)
+        } else {
+            0.0
+        };
+        let w_rep = if rep0 > 0.0 && self.spp <= REPULSION_MAX_SPP {
             REPULSION * e0 / rep0
         } else {
             0.0
@@ -1100,6 +1109,50 @@ mod tests {
         eprintln!("fresh {f:.4} ± {sf:.4}, searched − fresh {d:.4} ± {sd:.4}");
         assert!(f.abs() < 4.0 * sf, "fresh keys: {f} ± {sf}");
         assert!(d + 4.0 * sd < 0.0, "searched − fresh: {d} ± {sd}");
+    }
+
+    /// The mean number of distinct strata of height 1 / (2 spp) that the y of two pixels
+    /// side by side occupy (the x of two pixels one above the other), over all such pairs.
+    fn complementary_strata(p: &[f64], spp: usize, m: usize) -> f64 {
+        let sets = Search::new(p.len() / 2, 2, 0, [m, m]).sets_of_pattern(p);
+        let mut sum = 0usize;
+        for c in 0..m * m {
+            let (i, j) = (c % m, c / m);
+            for (o, axis) in [((j * m + (i + 1) % m), 1), ((((j + 1) % m) * m + i), 0)] {
+                let mut seen = vec![false; 2 * spp];
+                for q in sets[c].iter().chain(&sets[o]) {
+                    seen[(q[axis] * (2 * spp) as f32) as usize] = true;
+                }
+                sum += seen.iter().filter(|&&v| v).count();
+            }
+        }
+        sum as f64 / (2 * m * m) as f64
+    }
+
+    #[test]
+    fn neighbouring_pixels_take_complementary_strata() {
+        // Fresh keys: each pixel has one y per 1/spp stratum, and within it the halves of
+        // two pixels are independent fair coins, so a pair occupies spp + spp/2 of the 2 spp
+        // finer strata on average (variance spp/4 a pair). The search must do better by
+        // more than that spread allows by chance.
+        let (spp, m) = (4usize, 4usize);
+        let seeds = 4u64;
+        let (mut fresh, mut searched) = (0.0, 0.0);
+        for seed in 0..seeds {
+            let s = Search::new(spp * m * m, 2, seed, [m, m]);
+            let start: Vec<Vec<f64>> = (0..m * m).map(|c| s.local_points(s.key(c, 0))).collect();
+            fresh += complementary_strata(&s.points(&start), spp, m) / seeds as f64;
+            let p = s.run(Watch::none()).unwrap();
+            searched += complementary_strata(&p, spp, m) / seeds as f64;
+        }
+        // pairs overlap (every pixel is in four), so the error of the mean is taken as if
+        // only a quarter of them were independent
+        let pairs = (2 * m * m) as f64 * seeds as f64 / 4.0;
+        let se = (spp as f64 / 4.0 / pairs).sqrt();
+        let expect = 1.5 * spp as f64;
+        eprintln!("fresh {fresh:.3}, searched {searched:.3}, expected {expect} ± {se:.3}");
+        assert!((fresh - expect).abs() < 4.0 * se, "fresh keys {fresh}");
+        assert!(searched > expect + 4.0 * se, "searched {searched}");
     }
 
     #[test]
