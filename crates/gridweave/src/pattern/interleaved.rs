@@ -5,9 +5,9 @@
 //! two, so each pixel alone anti-aliases an edge as well as a pattern made for one pixel).
 //! The keys are then chosen so that the errors of neighbouring pixels cancel under the eye's
 //! low-pass, as Heitz, Belcour, Ostromoukhov, Coeurjolly and Iehl (2019) do for their
-//! screen-space tiles: a deterministic local search (replace one pixel's key by a fresh one, or
-//! swap the keys of two pixels; keep the move when the energy drops) over a fixed set of test
-//! integrands.
+//! screen-space tiles: a deterministic local search (replace one pixel's key by a fresh one,
+//! swap the sets of two pixels, or move one point of a pixel within its strata; keep the move
+//! when the energy drops) over a fixed set of test integrands.
 //!
 //! The energy is the measure the images are judged by. Each integrand is a straight edge laid
 //! across the tile through a random point, followed over the (2R + 1)² pixels around it (the
@@ -21,6 +21,12 @@
 //! penumbral edge, whose exact pixel value is its area averaged over those coordinates. A
 //! quarter of those edges move far, so that the search keeps the samples of neighbouring pixels
 //! stratified together in those dimensions, where wide penumbrae and long motions need it.
+//!
+//! Beside the edges, a repulsion of the samples of neighbouring pixels (a Gaussian of their
+//! distance across pixel borders, and a 1-D one of the y of a pixel row and the x of a pixel
+//! column) keeps the union of the sets uniform and gives neighbouring pixels complementary
+//! strata, as one net over the tile would: a few test edges per pixel cannot see that, but the
+//! error of every edge near an axis and of sub-pixel stripes depends on it.
 use super::lowdisc::{directions, owen_scramble, sobol_bits, SOBOL_MAX_DIMS};
 use crate::error::{invalid, Result};
 use crate::rng::{hash4, Stream};
@@ -60,6 +66,36 @@ const MOVES_PER_PIXEL: usize = 2048;
 const WORK_BUDGET: (f64, f64) = (4e6, 2.4e8);
 /// Moves between two checks of the watch.
 const MOVES_PER_CHECK: usize = 1024;
+/// Share of the moves that move one point of a pixel within its cell of the spp × spp grid of
+/// strata (the others: half fresh keys, half swaps). Fresh keys alone only pick among
+/// Owen-scrambled sets; moving single points refines a set past what any key gives.
+const JITTER_SHARE: f64 = 0.5;
+/// Half of the point moves are steps of at most this much of the cell (the others redraw
+/// the point anywhere in its cell).
+const JITTER_STEP: f64 = 0.25;
+/// Weight of the repulsion of the samples of neighbouring pixels, relative to the edge
+/// energy at the start: it keeps the union of the pixels' sets uniform across pixel borders,
+/// which lowers the visible error of edges that the few test edges of one pixel do not
+/// cover. Much more (10) makes the tile nearly regular and aliases periodic textures.
+const REPULSION: f64 = 1.0;
+/// Width of the Gaussian repulsion, in units of the hexagonal packing distance of spp
+/// samples per pixel.
+const REPULSION_SIGMA: f32 = 0.3;
+/// Weight of the 1-D repulsion of the projections beside the 2-D one: the y of the samples of
+/// a row of pixels (the x of a column) keep apart, so that neighbouring pixels take
+/// complementary strata, as one net over the tile would give them. Edges and stripes near an
+/// axis (drawings, perspective planes) cross a row of pixels at nearly the same height,
+/// and there the errors of complementary strata cancel. Much more (0.3) loses what the free
+/// per-pixel sets gain on edges at other angles.
+const PROJECTION: f64 = 0.03;
+/// Width of the 1-D repulsion, in units of the spacing 1 / (3 spp) of the projections of
+/// three pixels.
+const PROJECTION_SIGMA: f32 = 0.8;
+/// The repulsion acts on sets of at most this many samples a pixel: a move of a whole set
+/// costs spp² kernel evaluations for each of the 9 pixels around it, which beyond would
+/// outweigh the edges (and delay the watch); there the pixel's own fine strata keep its
+/// samples apart.
+const REPULSION_MAX_SPP: usize = 16;
 /// Patterns kept in the process-wide cache.
 const CACHE_SIZE: usize = 32;
 
@@ -76,6 +112,17 @@ struct Crossing {
     shift: [f32; MOVING_DIMS],
     /// Exact covered area of the pixel (averaged over the moving dimensions).
     area: f32,
+}
+
+/// The moves of the key search.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Move {
+    /// A fresh scrambling key for one pixel.
+    Key,
+    /// The sets of two pixels exchanged.
+    Swap,
+    /// One point of one pixel moved within its strata.
+    Jitter,
 }
 
 /// The coordinates of one sample the search tests: position in the pixel, then dimensions
@@ -203,6 +250,10 @@ struct Search {
     by_class: Vec<usize>,
     /// The autocorrelation of the Gaussian, indexed by Δ + 2R.
     acf: Vec<f64>,
+    /// Width of the 2-D repulsion, in pixels.
+    sigma: f32,
+    /// Width of the 1-D repulsion of the projections, in pixels.
+    sigma1: f32,
 }
 
 impl Search {
@@ -227,6 +278,8 @@ impl Search {
             of_class: Vec::new(),
             by_class: Vec::new(),
             acf: autocorrelation(),
+            sigma: REPULSION_SIGMA * (2.0 / (3f32.sqrt() * spp as f32)).sqrt(),
+            sigma1: PROJECTION_SIGMA / (3.0 * spp as f32),
         };
         s.lay_edges(edges, wide, Stream::new(seed, 0xed6e));
         let mut idx: Vec<u32> = (0..s.crossings.len() as u32).collect();
@@ -386,6 +439,12 @@ impl Search {
     /// points binned into the pixels of the tile.
     #[cfg(test)]
     fn energy_of_pattern(&self, p: &[f64]) -> f64 {
+        self.energy(&self.sets_of_pattern(p))
+    }
+
+    /// The per-class sample sets of a tile's pattern (row-major, `self.dims` wide).
+    #[cfg(test)]
+    fn sets_of_pattern(&self, p: &[f64]) -> Vec<Vec<Sample>> {
         let [cx, cy] = self.cells;
         let mut pts: Vec<Vec<Sample>> = vec![Vec::new(); cx * cy];
         for q in p.chunks(self.dims) {
@@ -398,7 +457,17 @@ impl Search {
             }
             pts[y as usize * cx + x as usize].push(s);
         }
-        self.energy(&pts)
+        pts
+    }
+
+    /// The errors of every crossing of these edges under a tile's pattern.
+    #[cfg(test)]
+    fn errors_of_pattern(&self, p: &[f64]) -> Vec<f32> {
+        let pts = self.sets_of_pattern(p);
+        self.crossings
+            .iter()
+            .map(|x| Self::error(x, &pts[x.class as usize]))
+            .collect()
     }
 
     /// The energy of per-class sample sets `pts` on these edges.
@@ -445,12 +514,28 @@ impl Search {
             .map(|x| Self::error(x, &pts[x.class as usize]))
             .collect();
         let e0 = self.energy_of(&err);
+        // moved points and the repulsion in the plane only: with more dimensions they would
+        // undo the net start's joint stratification of position and time, lens or light
+        let plane = self.dims == 2;
+        let jitter_share = if plane { JITTER_SHARE } else { 0.0 };
+        let rep0 = if plane && self.spp <= REPULSION_MAX_SPP {
+            self.total_repulsion(&pts)
+        } else {
+            0.0
+        };
+        let w_rep = if rep0 > 0.0 && self.spp <= REPULSION_MAX_SPP {
+            REPULSION * e0 / rep0
+        } else {
+            0.0
+        };
         let mut rng = Stream::new(self.seed, KEY_STREAM);
         let mut delta = vec![0f32; self.crossings.len()];
         let mut changed: Vec<u32> = Vec::new();
         let mut touched: Vec<u32> = Vec::new();
         let mut marked = vec![false; self.by_edge.len()];
         let mut cand_a: Vec<Sample> = Vec::new();
+        let mut cand_full: Vec<f64> = Vec::new();
+        let mut cand_b: Vec<Sample> = Vec::new();
         let mut draws = vec![1u64; classes];
         watch.add_work(self.moves.div_ceil(MOVES_PER_CHECK) as u64);
         for step in 0..self.moves {
@@ -458,23 +543,38 @@ impl Search {
                 watch.advance(1)?;
             }
             let a = rng.below(classes);
-            let swap = classes > 1 && rng.next_f64() < 0.5;
-            let b = if swap { rng.below(classes) } else { a };
-            if swap && a == b {
-                continue;
-            }
-            let new_key_a = if swap {
-                0
+            let u = rng.next_f64();
+            // a fresh key for pixel a, a swap of two pixels' sets, or one point of a moved
+            let kind = if u < jitter_share {
+                Move::Jitter
+            } else if classes > 1 && u < jitter_share + 0.5 * (1.0 - jitter_share) {
+                Move::Swap
             } else {
-                let k = self.key(a, draws[a]);
-                draws[a] += 1;
-                k
+                Move::Key
             };
-            if swap {
-                cand_a.clone_from(&pts[b]);
-            } else {
-                self.positions(new_key_a, &mut cand_a);
+            let mut b = a;
+            let mut new_key_a = 0;
+            match kind {
+                Move::Key => {
+                    new_key_a = self.key(a, draws[a]);
+                    draws[a] += 1;
+                    self.positions(new_key_a, &mut cand_a);
+                }
+                Move::Swap => {
+                    b = rng.below(classes);
+                    if a == b {
+                        continue;
+                    }
+                    cand_a.clone_from(&pts[b]);
+                    cand_b.clone_from(&pts[a]);
+                }
+                Move::Jitter => {
+                    cand_full.clone_from(&full[a]);
+                    self.jitter(&mut cand_full, &mut rng);
+                    self.samples_into(&cand_full, &mut cand_a);
+                }
             }
+            let two = kind == Move::Swap;
             let mut visit = |class: usize, cand: &[Sample]| {
                 for &i in &self.of_class[self.by_class[class]..self.by_class[class + 1]] {
                     let x = &self.crossings[i as usize];
@@ -491,8 +591,8 @@ impl Search {
                 }
             };
             visit(a, &cand_a);
-            if swap {
-                visit(b, &pts[a]);
+            if two {
+                visit(b, &cand_b);
             }
             // Σ_i d_i Σ_j (2 e_j + d_j) A_ij over the changed crossings i of each edge
             let mut d_energy = 0f64;
@@ -508,6 +608,14 @@ impl Search {
                     }
                 }
             }
+            if w_rep > 0.0 {
+                let d_rep = if two {
+                    self.two_repulsion(&mut pts, [a, b], &mut cand_a, &mut cand_b)
+                } else {
+                    self.replace_repulsion(&pts, a, &cand_a)
+                };
+                d_energy += w_rep * d_rep;
+            }
             let accept = d_energy < 0.0;
             for &i in &changed {
                 if accept {
@@ -521,17 +629,136 @@ impl Search {
             changed.clear();
             touched.clear();
             if accept {
-                if swap {
-                    full.swap(a, b);
-                    pts.swap(a, b);
-                } else {
-                    full[a] = self.local_points(new_key_a);
-                    std::mem::swap(&mut pts[a], &mut cand_a);
+                match kind {
+                    Move::Key => {
+                        full[a] = self.local_points(new_key_a);
+                        std::mem::swap(&mut pts[a], &mut cand_a);
+                    }
+                    Move::Swap => {
+                        full.swap(a, b);
+                        pts.swap(a, b);
+                    }
+                    Move::Jitter => {
+                        std::mem::swap(&mut full[a], &mut cand_full);
+                        std::mem::swap(&mut pts[a], &mut cand_a);
+                    }
                 }
             }
         }
         let e1 = self.energy_of(&err);
         Ok((self.points(&full), e0, e1))
+    }
+
+    /// Gaussian repulsion of two samples (dx, dy) pixels apart, cut off at 1 px.
+    #[inline]
+    fn kernel(&self, dx: f32, dy: f32) -> f64 {
+        let d2 = dx * dx + dy * dy;
+        if d2 > 1.0 {
+            return 0.0;
+        }
+        f64::from((-d2 / (2.0 * self.sigma * self.sigma)).exp())
+    }
+
+    /// Gaussian repulsion of two projections d pixels apart.
+    #[inline]
+    fn kernel1(&self, d: f32) -> f64 {
+        f64::from((-d * d / (2.0 * self.sigma1 * self.sigma1)).exp())
+    }
+
+    /// The repulsion between `set`, placed in pixel class `c`, and the samples of the 3 × 3
+    /// pixels around it (wrapped around the tile, as the tiled basis is), leaving out the
+    /// classes `skip`, plus the pairs within `set`.
+    fn repulsion_of(&self, pts: &[Vec<Sample>], c: usize, set: &[Sample], skip: &[usize]) -> f64 {
+        let [cx, cy] = self.cells;
+        let (ci, cj) = ((c % cx) as i64, (c / cx) as i64);
+        let mut sum = 0.0;
+        for dy in -1i64..=1 {
+            for dx in -1i64..=1 {
+                let q = (cj + dy).rem_euclid(cy as i64) as usize * cx
+                    + (ci + dx).rem_euclid(cx as i64) as usize;
+                if q != c && skip.contains(&q) {
+                    continue;
+                }
+                let own = q == c;
+                let other: &[Sample] = if own { set } else { &pts[q] };
+                // a copy of the own pixel one tile away is met from both sides: half each
+                let w = if own && (dx, dy) != (0, 0) { 0.5 } else { 1.0 };
+                for (i, p) in set.iter().enumerate() {
+                    for (j, o) in other.iter().enumerate() {
+                        if own && (dx, dy) == (0, 0) && j <= i {
+                            continue;
+                        }
+                        let (ox, oy) = (o[0] + dx as f32 - p[0], o[1] + dy as f32 - p[1]);
+                        sum += w * self.kernel(ox, oy);
+                        // samples of one row of pixels repel in y, of one column in x
+                        if dy == 0 {
+                            sum += w * PROJECTION * self.kernel1(oy);
+                        }
+                        if dx == 0 {
+                            sum += w * PROJECTION * self.kernel1(ox);
+                        }
+                    }
+                }
+            }
+        }
+        sum
+    }
+
+    /// The repulsion of the whole tile, up to a factor (pairs of two classes count twice):
+    /// only its ratio to the edge energy is used.
+    fn total_repulsion(&self, pts: &[Vec<Sample>]) -> f64 {
+        (0..pts.len())
+            .map(|c| self.repulsion_of(pts, c, &pts[c], &[]))
+            .sum()
+    }
+
+    /// The change of the repulsion when pixel a gets the set `cand`.
+    fn replace_repulsion(&self, pts: &[Vec<Sample>], a: usize, cand: &[Sample]) -> f64 {
+        self.repulsion_of(pts, a, cand, &[]) - self.repulsion_of(pts, a, &pts[a], &[])
+    }
+
+    /// The change of the repulsion when pixels a and b get the sets `ca` and `cb`.
+    fn two_repulsion(
+        &self,
+        pts: &mut [Vec<Sample>],
+        [a, b]: [usize; 2],
+        ca: &mut Vec<Sample>,
+        cb: &mut Vec<Sample>,
+    ) -> f64 {
+        let pair = |pts: &[Vec<Sample>]| {
+            self.repulsion_of(pts, a, &pts[a], &[]) + self.repulsion_of(pts, b, &pts[b], &[a])
+        };
+        let before = pair(pts);
+        std::mem::swap(&mut pts[a], ca);
+        std::mem::swap(&mut pts[b], cb);
+        let after = pair(pts);
+        std::mem::swap(&mut pts[a], ca);
+        std::mem::swap(&mut pts[b], cb);
+        after - before
+    }
+
+    /// Moves one point of a pixel's local points within its cell of the spp × spp grid of
+    /// strata of the position (so every stratum count of the set is kept).
+    fn jitter(&self, local: &mut [f64], rng: &mut Stream) {
+        let k = rng.below(self.spp);
+        let s = self.spp as f64;
+        let local_move = rng.next_f64() < 0.5;
+        for j in 0..2 {
+            let x = &mut local[k * self.dims + j];
+            let cell = (*x * s).floor().min(s - 1.0);
+            let mut t = *x * s - cell;
+            if local_move {
+                t += JITTER_STEP * (rng.next_f64() - 0.5);
+                t = t.abs();
+                if t >= 1.0 {
+                    t = 2.0 - t;
+                }
+                t = t.clamp(0.0, 1.0 - 1e-9);
+            } else {
+                t = rng.next_f64();
+            }
+            *x = (cell + t) / s;
+        }
     }
 
     /// The spp points of scrambling `key` in every dimension, in the pixel's own coordinates.
@@ -548,16 +775,20 @@ impl Search {
 
     /// The coordinates the search tests of local points.
     fn samples_of(&self, local: &[f64]) -> Vec<Sample> {
-        local
-            .chunks(self.dims)
-            .map(|q| {
-                let mut s = [0.5f32; 2 + MOVING_DIMS];
-                for (j, v) in s.iter_mut().enumerate().take(self.dims) {
-                    *v = q[j] as f32;
-                }
-                s
-            })
-            .collect()
+        let mut out = Vec::new();
+        self.samples_into(local, &mut out);
+        out
+    }
+
+    fn samples_into(&self, local: &[f64], out: &mut Vec<Sample>) {
+        out.clear();
+        out.extend(local.chunks(self.dims).map(|q| {
+            let mut s = [0.5f32; 2 + MOVING_DIMS];
+            for (j, v) in s.iter_mut().enumerate().take(self.dims) {
+                *v = q[j] as f32;
+            }
+            s
+        }));
     }
 
     /// The start of the search in more than two dimensions where spp and the tile's sides are
@@ -832,6 +1063,121 @@ mod tests {
         held.energy_of_pattern(&s.points(&start))
     }
 
+    /// The correlation of the errors of 4-neighbouring pixels on the edges of `held`,
+    /// ρ = mean over edges of Σ_pairs e_p e_q / mean of Σ_crossings e_p² × (crossings /
+    /// pairs), and its standard error: the edges are independent draws, so the ratio
+    /// estimator's error follows from the spread of the per-edge residuals
+    /// P_e − ρ Q_e (the delta method).
+    fn neighbour_correlation(held: &Search, p: &[f64]) -> (f64, f64) {
+        let err = held.errors_of_pattern(p);
+        let edges = held.by_edge.len() - 1;
+        let (mut pe, mut qe) = (vec![0.0; edges], vec![0.0; edges]);
+        let (mut pairs, mut cross) = (0usize, 0usize);
+        for e in 0..edges {
+            let r = held.by_edge[e]..held.by_edge[e + 1];
+            for i in r.clone() {
+                qe[e] += (err[i] as f64).powi(2);
+                cross += 1;
+                for j in r.clone() {
+                    let (a, b) = (held.crossings[i].at, held.crossings[j].at);
+                    let d = ((a[0] - b[0]) as i32).abs() + ((a[1] - b[1]) as i32).abs();
+                    if d == 1 {
+                        pe[e] += 0.5 * err[i] as f64 * err[j] as f64; // each pair seen twice
+                        pairs += 1;
+                    }
+                }
+            }
+        }
+        let n = edges as f64;
+        let scale = cross as f64 / (pairs as f64 / 2.0);
+        let (mp, mq) = (pe.iter().sum::<f64>() / n, qe.iter().sum::<f64>() / n);
+        let rho = mp / mq;
+        let var = pe
+            .iter()
+            .zip(&qe)
+            .map(|(p, q)| (p - rho * q).powi(2))
+            .sum::<f64>()
+            / (n - 1.0);
+        (rho * scale, (var / n).sqrt() / mq * scale)
+    }
+
+    #[test]
+    fn neighbouring_pixels_have_anti_correlated_errors_on_unseen_edges() {
+        // Fresh keys scramble every pixel independently and without bias: over patterns,
+        // their neighbour correlation has mean 0 (one pattern's is not 0: its 16 pixels are
+        // one draw). The searched patterns' must lie below by more than the spread of the
+        // paired differences allows by chance.
+        let (spp, m) = (4usize, 4usize);
+        let n = spp * m * m;
+        let seeds = 6u64;
+        let (mut fresh, mut diff) = (Vec::new(), Vec::new());
+        for seed in 0..seeds {
+            let held = Search::new(n, 2, 2000 + seed, [m, m]);
+            let s = Search::new(n, 2, seed, [m, m]);
+            let start: Vec<Vec<f64>> = (0..m * m).map(|c| s.local_points(s.key(c, 0))).collect();
+            let (r0, _) = neighbour_correlation(&held, &s.points(&start));
+            let (r1, se1) = neighbour_correlation(&held, &s.run(Watch::none()).unwrap());
+            eprintln!("seed {seed}: fresh {r0:.4}, searched {r1:.4} ± {se1:.4}");
+            fresh.push(r0);
+            diff.push(r1 - r0);
+        }
+        let mean_sd = |v: &[f64]| {
+            let k = v.len() as f64;
+            let mu = v.iter().sum::<f64>() / k;
+            let var = v.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / (k - 1.0);
+            (mu, (var / k).sqrt())
+        };
+        let (f, sf) = mean_sd(&fresh);
+        let (d, sd) = mean_sd(&diff);
+        eprintln!("fresh {f:.4} ± {sf:.4}, searched − fresh {d:.4} ± {sd:.4}");
+        assert!(f.abs() < 4.0 * sf, "fresh keys: {f} ± {sf}");
+        assert!(d + 4.0 * sd < 0.0, "searched − fresh: {d} ± {sd}");
+    }
+
+    /// The mean number of distinct strata of height 1 / (2 spp) that the y of two pixels
+    /// side by side occupy (the x of two pixels one above the other), over all such pairs.
+    fn complementary_strata(p: &[f64], spp: usize, m: usize) -> f64 {
+        let sets = Search::new(p.len() / 2, 2, 0, [m, m]).sets_of_pattern(p);
+        let mut sum = 0usize;
+        for c in 0..m * m {
+            let (i, j) = (c % m, c / m);
+            for (o, axis) in [((j * m + (i + 1) % m), 1), ((((j + 1) % m) * m + i), 0)] {
+                let mut seen = vec![false; 2 * spp];
+                for q in sets[c].iter().chain(&sets[o]) {
+                    seen[(q[axis] * (2 * spp) as f32) as usize] = true;
+                }
+                sum += seen.iter().filter(|&&v| v).count();
+            }
+        }
+        sum as f64 / (2 * m * m) as f64
+    }
+
+    #[test]
+    fn neighbouring_pixels_take_complementary_strata() {
+        // Fresh keys: each pixel has one y per 1/spp stratum, and within it the halves of
+        // two pixels are independent fair coins, so a pair occupies spp + spp/2 of the 2 spp
+        // finer strata on average (variance spp/4 a pair). The search must do better by
+        // more than that spread allows by chance.
+        let (spp, m) = (4usize, 4usize);
+        let seeds = 4u64;
+        let (mut fresh, mut searched) = (0.0, 0.0);
+        for seed in 0..seeds {
+            let s = Search::new(spp * m * m, 2, seed, [m, m]);
+            let start: Vec<Vec<f64>> = (0..m * m).map(|c| s.local_points(s.key(c, 0))).collect();
+            fresh += complementary_strata(&s.points(&start), spp, m) / seeds as f64;
+            let p = s.run(Watch::none()).unwrap();
+            searched += complementary_strata(&p, spp, m) / seeds as f64;
+        }
+        // pairs overlap (every pixel is in four), so the error of the mean is taken as if
+        // only a quarter of them were independent
+        let pairs = (2 * m * m) as f64 * seeds as f64 / 4.0;
+        let se = (spp as f64 / 4.0 / pairs).sqrt();
+        let expect = 1.5 * spp as f64;
+        eprintln!("fresh {fresh:.3}, searched {searched:.3}, expected {expect} ± {se:.3}");
+        assert!((fresh - expect).abs() < 4.0 * se, "fresh keys {fresh}");
+        assert!(searched > expect + 4.0 * se, "searched {searched}");
+    }
+
     #[test]
     fn the_search_lowers_the_low_passed_error_of_unseen_edges() {
         // edges of other seeds than the searches' own; 4 searches each, against fresh keys
@@ -844,7 +1190,7 @@ mod tests {
                 searched += held.energy_of_pattern(&p);
                 random += random_keys_energy(&held, n, d, m, seed);
             }
-            // measured: 0.77 (spp 4, tile 4) and 0.88 (spp 16, tile 2, moving edges)
+            // measured: 0.71 (spp 4, tile 4) and 0.90 (spp 16, tile 2, moving edges)
             assert!(
                 searched < 0.92 * random,
                 "spp {spp} tile {m} dims {d}: {searched} against {random}"
