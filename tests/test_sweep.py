@@ -176,3 +176,10 @@ def test_ctrl_c_stops_a_dask_sweep_promptly_and_keeps_the_finished_cells(tmp_pat
     assert 0 < len(done) < 1000
     assert done["visible_rmse"].notna().all()
     assert not list(out.glob("*.tmp*"))
+
+
+@pytest.mark.parametrize("planes", [0, -8, [32, 64], "32-64", True, 32.0])
+def test_a_volume_reference_of_no_planes_or_several_is_a_usage_error(planes):
+    bad = {"grid": [{"volumes": ["mlobb"], "methods": ["slices"], "planes": [8], "reference_planes": planes}]}
+    with pytest.raises(UsageError, match="reference_planes must be one integer, at least 1"):
+        sweep.expand(bad)

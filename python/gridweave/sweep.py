@@ -91,6 +91,17 @@ class Cell:
         return json.dumps(asdict(self), sort_keys=True)
 
 
+def _one_int(g: dict[str, Any], key: str, default: int, i: int) -> int:
+    """A grid's one reference count: an integer of at least 1, else `default` when absent.
+
+    One reference per grid: a list would silently keep its first entry, so it is refused.
+    """
+    v = g.get(key, default)
+    if key in g and not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+        raise UsageError(f"grid {i + 1}: {key} must be one integer, at least 1, got {v!r}")
+    return v
+
+
 def _ints(value: Any, name: str) -> list[int]:
     if isinstance(value, str):
         try:
@@ -151,14 +162,11 @@ def expand(config: dict[str, Any]) -> list[Cell]:
             if not (isinstance(view, list) and len(view) == 3 and all(isinstance(v, (int, float)) for v in view)):
                 raise UsageError(f"grid {i + 1}: view must be three numbers, got {view!r}")
             view_s = ",".join(f"{float(v):g}" for v in view)
-            ref = _ints(g.get("reference_planes", 2048), "reference_planes")[0]
+            ref = _one_int(g, "reference_planes", 2048, i)
             filt = "box"
         else:
             view_s = ""
-            ref = g.get("reference_spp", 0)
-            if "reference_spp" in g and not (isinstance(ref, int) and not isinstance(ref, bool) and ref >= 1):
-                # one reference per grid: a list would silently keep its first entry
-                raise UsageError(f"grid {i + 1}: reference_spp must be one integer, at least 1, got {ref!r}")
+            ref = _one_int(g, "reference_spp", 0, i)
             filt = str(g.get("filter", "box"))
         for name in names:
             for m in methods:
