@@ -96,9 +96,9 @@ impl<'a> Slicer<'a> {
         Fetch::new(&self.geo.vol, &self.occ, lut)
     }
 
-    /// A packet of neighbouring rays (the lanes set in `rays.hit`; `out` holds the first lanes), back
-    /// to front, into `out`; `q8`: 8-bit compositing, `persp`: perspective (per-ray opacity
-    /// from the extinction LUT). Each lane takes the planes, skips and f32 operations of one
+    /// A packet of neighbouring rays (the lanes set in `rays.hit`; `out` holds the first
+    /// lanes), back to front, into `out`; `q8`: 8-bit compositing, `persp`: perspective
+    /// (per-ray opacity from the extinction LUT). Each lane takes the planes, skips and f32 operations of one
     /// ray composited alone, in the same order.
     #[inline(always)]
     pub(super) fn composite<const L: usize>(
