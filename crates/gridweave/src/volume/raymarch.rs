@@ -89,10 +89,10 @@ impl<'a> RayMarcher<'a> {
     }
 
     /// A packet of neighbouring rays (the lanes set in `rays.hit`; `out` holds the first
-    /// lanes), front to back, into `out`; `q8`: 8-bit compositing. Each lane takes the samples, skips and
-    /// f32 operations of one ray marched alone, in the same order; a lane stops at its last
-    /// sample or when its opacity reaches the early-termination threshold, the packet when
-    /// every lane has stopped.
+    /// lanes), front to back, into `out`; `q8`: 8-bit compositing. Each lane takes the
+    /// samples, skips and f32 operations of one ray marched alone, in the same order; a lane
+    /// stops at its last sample or when its opacity reaches the early-termination threshold,
+    /// the packet when every lane has stopped.
     #[inline(always)]
     pub(super) fn march<const L: usize>(
         &self,
