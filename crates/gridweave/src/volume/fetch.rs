@@ -116,20 +116,48 @@ impl<'a> Fetch<'a> {
     #[inline(always)]
     pub(super) fn prefetch<const L: usize>(&self, c: &[[u32; L]; 3], ahead: &[[f32; L]; 3]) {
         #[cfg(target_arch = "x86_64")]
-        for l in [0, 1 % L, L / 2, (L / 2 + 1) % L, L - 1] {
-            let at = |a: usize| (c[a][l] as f32 + ahead[a][l]) as isize;
-            let (nx, nxy) = (self.nx as isize, self.nxy as isize);
-            let b = at(2) * nxy + at(1) * nx + at(0);
+        {
+            // the element offsets in every lane first, in lane loops (one per axis: an axis
+            // loop around them would be vectorised the wrong way), then the prefetches of the
+            // chosen lanes; a lane's voxel index is clamped to ±2^30 (NaN to −2^30) so its
+            // conversion is one vector instruction, and the offset wraps: far outside the
+            // volume, a hint to a wrong address changes nothing
+            const LIM: f32 = (1u32 << 30) as f32;
+            let at = |a: usize| -> [i32; L] {
+                let mut v = [0i32; L];
+                for l in 0..L {
+                    let f = c[a][l] as f32 + ahead[a][l];
+                    let f = if f > -LIM { f } else { -LIM };
+                    let f = if f < LIM { f } else { LIM };
+                    // SAFETY: f is in [−2^30, 2^30]: its truncation fits an i32.
+                    v[l] = unsafe { f.to_int_unchecked::<i32>() };
+                }
+                v
+            };
+            let (x, y, z) = (at(0), at(1), at(2));
+            let (nx, nxy) = (self.nx as i32, self.nxy as i32);
+            let mut b = [0i32; L];
+            for l in 0..L {
+                b[l] = z[l]
+                    .wrapping_mul(nxy)
+                    .wrapping_add(y[l].wrapping_mul(nx))
+                    .wrapping_add(x[l]);
+            }
             let base = self.voxels.as_byte_ptr().cast::<i8>();
             let size = self.voxels.item_size() as isize;
-            for d in [0, nx, nxy, nxy + nx] {
-                // a pointer that may lie outside the volume, never read through
-                let p = base.wrapping_offset((b + d) * size);
-                // SAFETY: a prefetch is a hint that never faults and never reads into the
-                // program, whatever the address; SSE is part of every x86-64 CPU.
-                unsafe {
-                    core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(p)
-                };
+            let (nx, nxy) = (nx as isize, nxy as isize);
+            for l in [0, 1 % L, L / 2, (L / 2 + 1) % L, L - 1] {
+                for d in [0, nx, nxy, nxy + nx] {
+                    // a pointer that may lie outside the volume, never read through
+                    let p = base.wrapping_offset((b[l] as isize + d) * size);
+                    // SAFETY: a prefetch is a hint that never faults and never reads into
+                    // the program, whatever the address; SSE is part of every x86-64 CPU.
+                    unsafe {
+                        core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(
+                            p,
+                        )
+                    };
+                }
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
