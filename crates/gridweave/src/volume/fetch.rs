@@ -117,45 +117,51 @@ impl<'a> Fetch<'a> {
     pub(super) fn prefetch<const L: usize>(&self, c: &[[u32; L]; 3], ahead: &[[f32; L]; 3]) {
         #[cfg(target_arch = "x86_64")]
         {
-            // the element offsets in every lane first, in lane loops (one per axis: an axis
-            // loop around them would be vectorised the wrong way), then the prefetches of the
-            // chosen lanes; a lane's voxel index is clamped to ±2^30 (NaN to −2^30) so its
-            // conversion is one vector instruction, and the offset wraps: far outside the
-            // volume, a hint to a wrong address changes nothing
-            const LIM: f32 = (1u32 << 30) as f32;
-            let at = |a: usize| -> [i32; L] {
-                let mut v = [0i32; L];
-                for l in 0..L {
-                    let f = c[a][l] as f32 + ahead[a][l];
-                    let f = if f > -LIM { f } else { -LIM };
+            // the chosen lanes' element offsets in one 8-lane vector (the lanes picked by
+            // shuffles, then one lane loop per axis: an axis loop around them would be
+            // vectorised the wrong way), then their prefetches; a voxel index is clamped to
+            // ±2^30 (NaN to −2^30) so its conversion is one vector instruction, and the
+            // offset wraps: far outside the volume, a hint to a wrong address changes nothing
+            const N: usize = 5;
+            let pick = [0, 1 % L, L / 2, (L / 2 + 1) % L, L - 1, 0, 0, 0];
+            // (a function, not a closure: a closure here was not inlined into the slicer)
+            #[inline(always)]
+            fn at<const L: usize>(c: &[u32; L], ahead: &[f32; L], pick: &[usize; 8]) -> [i32; 8] {
+                const LIM: f32 = (1u32 << 30) as f32;
+                let (mut cf, mut v) = ([0f32; 8], [0i32; 8]);
+                for j in 0..8 {
+                    cf[j] = c[pick[j]] as f32 + ahead[pick[j]];
+                }
+                for j in 0..8 {
+                    let f = if cf[j] > -LIM { cf[j] } else { -LIM };
                     let f = if f < LIM { f } else { LIM };
                     // SAFETY: f is in [−2^30, 2^30]: its truncation fits an i32.
-                    v[l] = unsafe { f.to_int_unchecked::<i32>() };
+                    v[j] = unsafe { f.to_int_unchecked::<i32>() };
                 }
                 v
-            };
-            let (x, y, z) = (at(0), at(1), at(2));
+            }
+            let x = at(&c[0], &ahead[0], &pick);
+            let y = at(&c[1], &ahead[1], &pick);
+            let z = at(&c[2], &ahead[2], &pick);
             let (nx, nxy) = (self.nx as i32, self.nxy as i32);
-            let mut b = [0i32; L];
-            for l in 0..L {
-                b[l] = z[l]
+            let mut b = [0i32; 8];
+            for j in 0..8 {
+                b[j] = z[j]
                     .wrapping_mul(nxy)
-                    .wrapping_add(y[l].wrapping_mul(nx))
-                    .wrapping_add(x[l]);
+                    .wrapping_add(y[j].wrapping_mul(nx))
+                    .wrapping_add(x[j]);
             }
             let base = self.voxels.as_byte_ptr().cast::<i8>();
             let size = self.voxels.item_size() as isize;
             let (nx, nxy) = (nx as isize, nxy as isize);
-            for l in [0, 1 % L, L / 2, (L / 2 + 1) % L, L - 1] {
+            for &bj in &b[..N] {
                 for d in [0, nx, nxy, nxy + nx] {
                     // a pointer that may lie outside the volume, never read through
-                    let p = base.wrapping_offset((b[l] as isize + d) * size);
+                    let p = base.wrapping_offset((bj as isize + d) * size);
                     // SAFETY: a prefetch is a hint that never faults and never reads into
                     // the program, whatever the address; SSE is part of every x86-64 CPU.
                     unsafe {
-                        core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(
-                            p,
-                        )
+                        core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(p)
                     };
                 }
             }
