@@ -200,8 +200,8 @@ impl<const L: usize> Lanes<L> {
     #[inline(always)]
     pub(super) fn step(&self, f: &Fetch<'_>) -> Step<L> {
         let (u, c, t) = self.sample(f);
-        f.prefetch(&c, &self.ahead(PREFETCH));
         let vis = f.visible(&c);
+        f.prefetch(&c, &self.ahead(PREFETCH));
         let mut live = [0u32; L];
         for l in 0..L {
             live[l] = self.active[l] & vis[l];
