@@ -6,7 +6,7 @@
 //! each of its four rows: four gathers per sample instead of eight. The interpolated stored
 //! value is mapped to its LUT index by the volume's window ([`LutMap`]).
 use super::occupancy::{BlockRanges, Occupancy};
-use super::tf::{lut_slot, LutMap, LUT_SIZE};
+use super::tf::{LutMap, LUT_SIZE};
 use super::{VolumeView, VoxelSlice};
 
 /// The loop invariants of the per-sample work, copied out of their structs once per render so
@@ -225,13 +225,13 @@ impl<'a> Fetch<'a> {
     /// The LUT entries of the interpolated stored values `v`, one array per channel.
     #[inline(always)]
     pub(super) fn lut<const L: usize>(&self, v: &[f32; L]) -> [[f32; L]; 4] {
-        let LutMap { scale, offset } = self.map;
+        let map = self.map;
         let mut i = [0i32; L];
         for l in 0..L {
-            // lut_slot is at most LUT_SIZE − 1 (a power of two): the mask changes nothing
+            // an index is at most LUT_SIZE − 1 (a power of two): the mask changes nothing
             // and lets the compiler drop the bounds check; entry i starts at 4i of the flat
             // table
-            i[l] = 4 * (lut_slot(v[l] * scale + offset) & (LUT_SIZE - 1)) as i32;
+            i[l] = 4 * (map.index(v[l]) & (LUT_SIZE - 1)) as i32;
         }
         // one gather per channel: the same indices from the channel's own start (with the
         // channel in the index, LLVM gathered two channels and read the others lane by lane)

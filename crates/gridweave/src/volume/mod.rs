@@ -220,9 +220,14 @@ fn check(
     check_spacing(spacing)?;
     let [lo, hi] = window;
     // the LUT map's scale (LUT_SIZE − 1)/(hi − lo) must be a positive normal f32 (a window
-    // narrower than about 2^-116 would give an infinite one, and 0·∞ = NaN positions)
+    // narrower than about 2^-116 would give an infinite one, and 0·∞ = NaN positions), and
+    // its low end a finite f32 (the map subtracts it from every sample)
     let scale = (LUT_SIZE - 1) as f64 / (hi - lo);
-    if !(lo.is_finite() && hi.is_finite() && hi > lo && (scale as f32).is_finite())
+    if !(lo.is_finite()
+        && hi.is_finite()
+        && hi > lo
+        && (scale as f32).is_finite()
+        && (lo as f32).is_finite())
         || (scale as f32) < f32::MIN_POSITIVE
         || (lo * scale).abs() > 1e30
     {

@@ -465,3 +465,56 @@ fn small_and_thin_volumes_interpolate_as_the_f64_reference() {
         }
     }
 }
+
+/// The LUT map of windows far from 0 against the f64 map (v − low)·(N − 1)/(high − low) + ½:
+/// an index may differ from the reference's only where the reference position lies within the
+/// map's f32 rounding of an entry boundary. That rounding is a few ulps of the position itself
+/// (scale rounded, the product, the sum; v − low is exact for these integer windows within a
+/// factor 2, otherwise one more ulp of v − low), not of the window's magnitude: folding low
+/// into an offset ½ − low·scale would round at ulp(low·scale), for (30000, 30010) about 0.7 of
+/// an entry, and fail here.
+#[test]
+fn lut_map_of_a_window_far_from_0_matches_the_f64_map_but_at_entry_boundaries() {
+    let eps = f32::EPSILON as f64 / 2.0;
+    let top = (LUT_SIZE - 1) as f64;
+    for (k, window) in [
+        [1000.0, 1100.0],
+        [30000.0, 30010.0],
+        [30000.0, 31000.0],
+        [-1024.0, 3071.0],
+        [60000.0, 65535.0],
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let [lo, hi] = window;
+        let map = super::tf::LutMap::of_window(window);
+        let scale = top / (hi - lo);
+        let (mut near, mut off, total) = (0usize, 0usize, 200_000u64);
+        for i in 0..total {
+            // values a trilinear sample can take: within the window and a tenth beyond it
+            let r = crate::rng::uniform(21, k as u64, i, 0) * 1.2 - 0.1;
+            let v = (lo + r * (hi - lo)) as f32;
+            let rpos = (v as f64 - lo) * scale + 0.5;
+            let want = rpos.floor().clamp(0.0, top);
+            let got = map.index(v) as f64;
+            let pos_err = 4.0 * eps * (rpos.abs() + 1.0) + eps * (v as f64 - lo).abs() * scale;
+            let boundary =
+                rpos > -pos_err && rpos < top + pos_err && (rpos - rpos.round()).abs() <= pos_err;
+            near += usize::from(boundary);
+            if got != want {
+                off += 1;
+                assert!(
+                    boundary && (got - want).abs() == 1.0,
+                    "window {window:?}: value {v} at index {got}, reference position {rpos}"
+                );
+            }
+        }
+        // the allowance covers about 2·pos_err of the positions (≈ 0.2 %), not a wide band
+        assert!(
+            near as f64 <= 0.005 * total as f64,
+            "window {window:?}: {near} positions near a boundary"
+        );
+        eprintln!("window {window:?}: {off} of {total} one entry off, {near} near a boundary");
+    }
+}

@@ -161,32 +161,34 @@ impl TransferFunction {
 }
 
 /// The affine map from an interpolated stored value to its position in a lookup table:
-/// position = v·scale + offset, with scale = (LUT_SIZE − 1)/(high − low) and offset =
-/// ½ − low·scale for the volume's window (low, high), so that the nearest entry is the
-/// truncation of the position. Interpolating stored values and then mapping them equals
-/// interpolating the normalised values (the map is affine) up to f32 rounding. The window
-/// [0, 1] gives scale LUT_SIZE − 1 and offset ½ exactly.
+/// position = (v − low)·scale + ½, with scale = (LUT_SIZE − 1)/(high − low) for the volume's
+/// window (low, high), so that the nearest entry is the truncation of the position.
+/// Interpolating stored values and then mapping them equals interpolating the normalised
+/// values (the map is affine) up to f32 rounding. The subtraction comes first: v − low is
+/// exact when v lies within a factor 2 of low (Sterbenz), whereas v·scale + (½ − low·scale)
+/// loses the digits of a window far from 0 in the sum of two large terms. The window [0, 1]
+/// gives v·(LUT_SIZE − 1) + ½ exactly, as before.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct LutMap {
+    pub(crate) low: f32,
     pub(crate) scale: f32,
-    pub(crate) offset: f32,
 }
 
 impl LutMap {
-    /// The map of window (low, high) (checked by the volume: finite, low < high).
+    /// The map of window (low, high) (checked by the volume: finite in f32, low < high).
     pub(crate) fn of_window([lo, hi]: [f64; 2]) -> Self {
-        let scale = (LUT_SIZE - 1) as f64 / (hi - lo);
         LutMap {
-            scale: scale as f32,
-            offset: (0.5 - lo * scale) as f32,
+            low: lo as f32,
+            scale: ((LUT_SIZE - 1) as f64 / (hi - lo)) as f32,
         }
     }
     /// Index of (interpolated stored) value `v`: the nearest entry; values outside the
     /// window clamp to the end entries. Monotone in `v` (f32 rounding is), so a block's
-    /// value range maps to the index range of its samples.
+    /// value range maps to the index range of its samples. The one place the map is
+    /// computed, for the samples and for the block ranges alike.
     #[inline(always)]
     pub(crate) fn index(&self, v: f32) -> usize {
-        lut_slot(v * self.scale + self.offset)
+        lut_slot((v - self.low) * self.scale + 0.5)
     }
 }
 
