@@ -110,6 +110,11 @@ CASES: list[tuple[str, dict[str, Any], list[str], int, str]] = [
      "one array per file"),
     ("raw wrong size", {"v_4x4x4_uint8.raw": bytes(10)}, VOLUME, 1, "needs 64"),
     ("volume dims negative", {"v.raw": bytes(8)}, [*VOLUME, "--dims", "-1,41,41"], 2, "dims"),
+    # a window the LUT map cannot take is a usage error; bad voxels with a good window stay data errors
+    ("volume window too narrow", {"v.nrrd": nrrd(U8, bytes(8))}, [*VOLUME, "--window", "0,1e-36"], 2, "window"),
+    ("volume float nan with window", {"v.nrrd": nrrd({**U8, "type": "float", "encoding": "ascii"},
+                                                     b"0 1 2 3 nan 5 6 7")}, [*VOLUME, "--window", "0,1"], 1,
+     "finite"),
     ("volume planes 0", {}, ["volume", "mlobb", "-o", "out.png", "--planes", "0"], 2, "planes"),
     ("volume built-in size abc", {}, ["volume", "mlobb:abc", "-o", "out.png"], 2, "not an integer"),
     ("volume tf 1e40", {"t.tf": b"0 1 1 1 1e40\n1 1 1 1 1\n"}, ["volume", "mlobb", "-o", "out.png", "--tf",

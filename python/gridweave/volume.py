@@ -100,8 +100,14 @@ class Volume:
         if hi == lo and a.size and float(a.max()) > lo:
             # (normalised() maps everything to 0 then; a wider window would render values above)
             raise UsageError(f"the window's high end must exceed its low end, got {lo}, {hi}")
-        try:  # a constant volume's window (low == high): every value is at most low, index 0
-            stored = _native.StoredVolume(a, (lo, hi if hi > lo else lo + max(1.0, abs(lo))))
+        # a constant volume's window (low == high): every value is at most low, index 0
+        window = (lo, hi if hi > lo else lo + max(1.0, abs(lo)))
+        try:  # the window is an argument (usage); what the constructor refuses then is the data
+            _native.check_window(*window)
+        except ValueError as e:
+            raise UsageError(str(e)) from None
+        try:
+            stored = _native.StoredVolume(a, window)
         except ValueError as e:
             raise FormatError(f"{self.name}: {e}") from None
         object.__setattr__(self, "_stored", stored)

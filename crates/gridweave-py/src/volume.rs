@@ -331,6 +331,13 @@ fn volume_name(kind: &str, name: &str) -> PyResult<&'static str> {
     }
 }
 
+/// Checks a volume's window (low, high) as the volume's constructor does, so that a bad window
+/// (an argument) can be told from bad voxels (data); raises the core's error.
+#[pyfunction]
+fn check_window(low: f64, high: f64) -> PyResult<()> {
+    volume::check_window([low, high]).map_err(to_py)
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // the core's names and limits, so that Python reads them instead of copying them
     m.add("VOLUME_METHODS", METHODS.map(method_name).to_vec())?;
@@ -338,6 +345,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_VOXELS", volume::MAX_VOXELS)?;
     m.add("LUT_SIZE", volume::LUT_SIZE)?;
     m.add_function(wrap_pyfunction!(volume_name, m)?)?;
+    m.add_function(wrap_pyfunction!(check_window, m)?)?;
     m.add_function(wrap_pyfunction!(render_volume, m)?)?;
     m.add_class::<StoredVolume>()?;
     m.add_function(wrap_pyfunction!(synthetic_volume, m)?)?;

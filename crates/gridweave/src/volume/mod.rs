@@ -182,6 +182,29 @@ fn check_spacing(spacing: [f64; 3]) -> Result<()> {
     Ok(())
 }
 
+/// The check of a volume's window (low, high), on its own so that callers can tell a bad
+/// window (an argument) from bad voxels (data).
+pub fn check_window([lo, hi]: [f64; 2]) -> Result<()> {
+    // the LUT map's scale (LUT_SIZE − 1)/(hi − lo) must be a positive normal f32 (a window
+    // narrower than about 2^-116 would give an infinite one, and 0·∞ = NaN positions), and
+    // its low end a finite f32 (the map subtracts it from every sample)
+    let scale = (LUT_SIZE - 1) as f64 / (hi - lo);
+    if !(lo.is_finite()
+        && hi.is_finite()
+        && hi > lo
+        && (scale as f32).is_finite()
+        && (lo as f32).is_finite())
+        || (scale as f32) < f32::MIN_POSITIVE
+        || (lo * scale).abs() > 1e30
+    {
+        Err(invalid(format!(
+            "a volume's window needs finite low < high (of reasonable size), got {lo}, {hi}"
+        )))
+    } else {
+        Ok(())
+    }
+}
+
 /// The checks of every volume; the finiteness scan only for float data.
 fn check(
     dims: [usize; 3],
@@ -218,23 +241,7 @@ fn check(
         }
     }
     check_spacing(spacing)?;
-    let [lo, hi] = window;
-    // the LUT map's scale (LUT_SIZE − 1)/(hi − lo) must be a positive normal f32 (a window
-    // narrower than about 2^-116 would give an infinite one, and 0·∞ = NaN positions), and
-    // its low end a finite f32 (the map subtracts it from every sample)
-    let scale = (LUT_SIZE - 1) as f64 / (hi - lo);
-    if !(lo.is_finite()
-        && hi.is_finite()
-        && hi > lo
-        && (scale as f32).is_finite()
-        && (lo as f32).is_finite())
-        || (scale as f32) < f32::MIN_POSITIVE
-        || (lo * scale).abs() > 1e30
-    {
-        return Err(invalid(format!(
-            "a volume's window needs finite low < high (of reasonable size), got {lo}, {hi}"
-        )));
-    }
+    check_window(window)?;
     let VoxelSlice::F32(data) = voxels else {
         return Ok(()); // integers are always finite
     };
