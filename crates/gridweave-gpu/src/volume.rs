@@ -8,7 +8,8 @@
 //! the volume centre), its [`ClassLayout`]; P planes over the camera's depth range [−h, h] with
 //! h = Σ|fₐ|·half-extentₐ (at most the bounding radius), plane k of a grid with depth offset
 //! δ at depth −h + (k + δ)·Δ, trilinear interpolation clamped to the box of voxel centres, a
-//! premultiplied lookup table indexed by round(v·(L − 1)), and emission–absorption
+//! premultiplied lookup table indexed by round((v − low)·(L − 1)/(high − low)) of the
+//! interpolated stored value v (the texture holds the stored type), and emission–absorption
 //! compositing (`acc = s + (1 − s.a)·acc` back to front; `acc += (1 − acc.a)·s` front to
 //! back with early termination). The grid's depth offset is its first extra dimension.
 //!
@@ -19,15 +20,28 @@
 //! implemented here. Only the WGSL structs mirror Rust (tested to agree in size and offsets).
 use crate::context::GpuContext;
 use crate::interleave::{batch_len, GpuInterleaver, GridLayers};
-use gridweave::volume::{Camera, ClassLayout, Projection, VolumeView};
+use gridweave::volume::{Camera, ClassLayout, Projection, VolumeView, VoxelSlice};
 use gridweave::{Error, Filter, Grid, GridRenderer, Layout, Result};
 
-/// A volume uploaded as a 3-D R32 float texture, with the core's view of it (dimensions,
-/// spacing and the world ↔ voxel-index convention).
+/// A volume uploaded as a 3-D texture of its stored type (R8Uint, R16Uint, R16Sint, R32Float:
+/// no normalised copy; the shader maps interpolated stored values through the window as the
+/// CPU does), with the core's view of it (dimensions, spacing and the world ↔ voxel-index
+/// convention).
 pub struct GpuVolume<'c> {
     ctx: &'c GpuContext,
     vol: VolumeView<'c>,
     view: wgpu::TextureView,
+}
+
+/// The texture format, the shader's texel type and the bytes of a stored volume.
+fn texels<'a>(v: VoxelSlice<'a>) -> (wgpu::TextureFormat, &'static str, usize, &'a [u8]) {
+    use wgpu::TextureFormat as F;
+    match v {
+        VoxelSlice::U8(d) => (F::R8Uint, "u32", 1, d),
+        VoxelSlice::U16(d) => (F::R16Uint, "u32", 2, bytemuck::cast_slice(d)),
+        VoxelSlice::I16(d) => (F::R16Sint, "i32", 2, bytemuck::cast_slice(d)),
+        VoxelSlice::F32(d) => (F::R32Float, "f32", 4, bytemuck::cast_slice(d)),
+    }
 }
 
 impl<'c> GpuVolume<'c> {
@@ -53,7 +67,7 @@ impl<'c> GpuVolume<'c> {
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D3,
-                format: wgpu::TextureFormat::R32Float,
+                format: texels(vol.voxels()).0,
                 usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
                 view_formats: &[],
             });
@@ -64,11 +78,11 @@ impl<'c> GpuVolume<'c> {
                     origin: wgpu::Origin3d::ZERO,
                     aspect: wgpu::TextureAspect::All,
                 },
-                // the texture holds the window-normalised values (the LUT's [0, 1])
-                bytemuck::cast_slice(&vol.normalised()),
+                // the stored values as they are (the window is applied in the shader)
+                texels(vol.voxels()).3,
                 wgpu::TexelCopyBufferLayout {
                     offset: 0,
-                    bytes_per_row: Some(dims[0] as u32 * 4),
+                    bytes_per_row: Some((dims[0] * texels(vol.voxels()).2) as u32),
                     rows_per_image: Some(dims[1] as u32),
                 },
                 size,
@@ -104,7 +118,10 @@ pub(crate) struct Params {
     pub(crate) bits8: u32,
     pub(crate) stop: f32,
     pub(crate) lut_max: f32,
-    pub(crate) pad: [f32; 2],
+    /// The window's low end and lut_max / (high − low): the LUT position of an interpolated
+    /// stored value v is (v − low)·scale + ½, as on the CPU.
+    pub(crate) low: f32,
+    pub(crate) scale: f32,
 }
 
 #[repr(C)]
@@ -188,7 +205,11 @@ impl<'c> VolumeRenderer<'c> {
         } else {
             wgpu::TextureFormat::Rgba16Float
         };
-        let module = ctx.shader("volume", include_str!("shaders/volume.wgsl"));
+        // the shader reads the texel type of the stored voxels
+        let (_, texel, _, _) = texels(vol.vol.voxels());
+        let src = include_str!("shaders/volume.wgsl")
+            .replace("texture_3d<f32>", &format!("texture_3d<{texel}>"));
+        let module = ctx.shader("volume", &src);
         let vis = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let e = |binding: u32, ty: wgpu::BindingType| wgpu::BindGroupLayoutEntry {
             binding,
@@ -213,7 +234,11 @@ impl<'c> VolumeRenderer<'c> {
             e(
                 1,
                 wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    sample_type: match texel {
+                        "u32" => wgpu::TextureSampleType::Uint,
+                        "i32" => wgpu::TextureSampleType::Sint,
+                        _ => wgpu::TextureSampleType::Float { filterable: false },
+                    },
                     view_dimension: wgpu::TextureViewDimension::D3,
                     multisampled: false,
                 },
@@ -388,7 +413,9 @@ impl<'c> VolumeRenderer<'c> {
             bits8: u32::from(self.bits8),
             stop: self.stop,
             lut_max: (self.lut_len - 1) as f32,
-            pad: [0.0; 2],
+            low: self.vol.vol.window()[0] as f32,
+            scale: ((self.lut_len - 1) as f64
+                / (self.vol.vol.window()[1] - self.vol.vol.window()[0])) as f32,
         };
         let pbuf = ctx
             .device

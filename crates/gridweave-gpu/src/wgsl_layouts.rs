@@ -90,9 +90,8 @@ fn volume_structs_agree() {
             ("bits8", offset_of!(P, bits8)),
             ("stop", offset_of!(P, stop)),
             ("lut_max", offset_of!(P, lut_max)),
-            // Rust's pad: [f32; 2] is WGSL's two scalars
-            ("_pad0", offset_of!(P, pad)),
-            ("_pad1", offset_of!(P, pad) + 4),
+            ("low", offset_of!(P, low)),
+            ("scale", offset_of!(P, scale)),
         ],
     );
     check(

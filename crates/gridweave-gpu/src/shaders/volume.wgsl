@@ -14,8 +14,9 @@ struct Params {
     bits8: u32,
     stop: f32,
     lut_max: f32,
-    _pad0: f32,
-    _pad1: f32,
+    // the window's low end and lut_max / (high - low)
+    low: f32,
+    scale: f32,
 }
 
 // Per grid: index-space ray origin of sample (0, 0) (xyz) and its depth offset (w), the
@@ -33,7 +34,8 @@ struct GridRay {
 @group(0) @binding(3) var<storage, read> grids: array<GridRay>;
 
 fn voxel(i: vec3<i32>) -> f32 {
-    return textureLoad(vol, i, 0).r;
+    // the stored value (the texel type is the volume's: f32, u32 or i32)
+    return f32(textureLoad(vol, i, 0).r);
 }
 
 fn trilinear(u: vec3<f32>) -> f32 {
@@ -60,7 +62,7 @@ fn trilinear(u: vec3<f32>) -> f32 {
 }
 
 fn classify(v: f32) -> vec4<f32> {
-    let k = u32(clamp(v * params.lut_max + 0.5, 0.0, params.lut_max));
+    let k = u32(clamp((v - params.low) * params.scale + 0.5, 0.0, params.lut_max));
     return lut[k];
 }
 
