@@ -89,10 +89,7 @@ class Volume:
         """Make the native copy of ``data`` (in its stored type) with ``window``."""
         lo, hi = (float(w) for w in self.window)
         if isinstance(self.data, _native.StoredVolume) and self.data.window == (lo, hi):
-            stored = self.data  # made natively (the built-ins): no copy
-            object.__setattr__(self, "_stored", stored)
-            object.__setattr__(self, "data", stored.data)
-            object.__setattr__(self, "_ranges", None)
+            self._keep(self.data)  # made natively (the built-ins): no copy
             return
         a = storable(self.data)
         if not (np.isfinite(lo) and np.isfinite(hi)) or hi < lo:
@@ -110,6 +107,10 @@ class Volume:
             stored = _native.StoredVolume(a, window)
         except ValueError as e:
             raise FormatError(f"{self.name}: {e}") from None
+        self._keep(stored)
+
+    def _keep(self, stored: Any) -> None:
+        """Hold ``stored`` as the native copy, ``data`` its read-only view (no new copy)."""
         object.__setattr__(self, "_stored", stored)
         object.__setattr__(self, "data", stored.data)
         object.__setattr__(self, "_ranges", None)
@@ -133,11 +134,7 @@ class Volume:
         [[0.0, 0.5], [1.0, 1.0]]
         """
         lo, hi = (float(w) for w in self.window)
-        out = np.empty(self.data.shape, np.float32)
-        span = hi - lo if hi > lo else np.inf
-        for k in range(self.data.shape[0]):  # slab by slab: no float64 copy of the whole volume
-            out[k] = np.clip((self.data[k].astype(np.float64) - lo) / span, 0.0, 1.0)
-        return out
+        return _normalise(self.data, lo, hi)
 
     def block_ranges(self) -> np.ndarray:
         """(min, max) stored value of each 8^3 block (for empty-space skipping), computed once.
@@ -284,19 +281,25 @@ class Volume:
             if bad:  # NaN to the window's low end (0 after normalisation), in a copy
                 out = np.where(np.isfinite(out), out, np.float32(lo)).astype(np.float32)
             return cls(out, sp, name, dtype_name(dt), (lo_v, hi_v), (lo, hi), tf)
-        out = np.empty(a.shape, np.float32)  # normalised in float64, slab by slab
-        ft = np.float64
-        span = ft(hi - lo if hi > lo else np.inf)
-        for k in range(a.shape[0]):  # slab by slab: no float64 copy of the whole volume
-            with np.errstate(over="ignore", invalid="ignore"):
-                s = (a[k].astype(ft) - ft(lo)) / span
-            if bad:
-                s[~np.isfinite(s)] = 0.0
-            np.clip(s, 0.0, 1.0, out=s)
-            out[k] = s
+        out = _normalise(a, lo, hi, nonfinite_to_zero=bool(bad))
         vol = cls(out, sp, name, dtype_name(dt), (lo_v, hi_v), (0.0, 1.0), tf)
         vol.meta["window"] = [lo, hi]  # the window the values were normalised by
         return vol
+
+
+def _normalise(a: np.ndarray, lo: float, hi: float, nonfinite_to_zero: bool = False) -> np.ndarray:
+    """``a`` mapped by the window (lo, hi) to [0, 1] (clipped) as float32, computed in float64
+    slab by slab (no float64 copy of the whole volume); non-finite results become 0 if asked."""
+    out = np.empty(a.shape, np.float32)
+    span = hi - lo if hi > lo else np.inf
+    for k in range(a.shape[0]):
+        with np.errstate(over="ignore", invalid="ignore"):
+            s = (a[k].astype(np.float64) - lo) / span
+        if nonfinite_to_zero:
+            s[~np.isfinite(s)] = 0.0
+        np.clip(s, 0.0, 1.0, out=s)
+        out[k] = s
+    return out
 
 
 def storable(a: np.ndarray) -> np.ndarray:
