@@ -296,7 +296,6 @@ fn gpu_render_volume<'py>(
     image(py, out, size)
 }
 
-/// Registers the GPU functions.
 /// Instant radiosity of a lit scene on the GPU: the arguments of `radiosity_image`.
 #[pyfunction]
 #[pyo3(signature = (scene, vpls, tile, method, filter, size, seed, clamp, shadow_res=None))]
@@ -324,6 +323,7 @@ fn gpu_radiosity<'py>(
     image(py, img, o.size)
 }
 
+/// Registers the GPU functions.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(gpu_radiosity, m)?)?;
     m.add_function(wrap_pyfunction!(gpu_adapters, m)?)?;
