@@ -26,7 +26,6 @@ pub fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
 /// `a` scaled to unit length (unchanged if it is zero).
-/// |a|.
 #[inline]
 pub fn normalize(a: [f64; 3]) -> [f64; 3] {
     let n = norm(a);

@@ -7,6 +7,7 @@ use super::lanes::{mask, PacketFn, LANES};
 use super::VolumeView;
 use crate::error::{invalid, Result};
 use crate::layout::Grid;
+use crate::vec3::norm;
 use crate::watch::Watch;
 use rayon::prelude::*;
 
@@ -129,7 +130,6 @@ impl<'a> Geometry<'a> {
         let (origin, dir) = self.camera.rays(&x, &y);
         let s = self.vol.spacing();
         let hi = self.vol.dims().map(|n| (n - 1) as f64);
-        let length = |d: [f64; 3]| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         let (mut a, mut b) = ([[0.0; L]; 3], [[0.0; L]; 3]);
         let mut len = [0.0; L];
         for i in 0..3 {
@@ -143,7 +143,7 @@ impl<'a> Geometry<'a> {
             // one direction for every ray
             let d = self.camera.forward();
             b = [0, 1, 2].map(|i| [d[i] / s[i]; L]);
-            len = [length(d); L];
+            len = [norm(d); L];
         } else {
             for i in 0..3 {
                 for l in 0..L {
@@ -151,7 +151,7 @@ impl<'a> Geometry<'a> {
                 }
             }
             for l in 0..L {
-                len[l] = length([dir[0][l], dir[1][l], dir[2][l]]);
+                len[l] = norm([dir[0][l], dir[1][l], dir[2][l]]);
             }
         }
         let (z0, z1, inside) = slabs(&a, &b, [0.0; 3], hi);
