@@ -81,6 +81,8 @@ VOLUME_METHODS: list[str]
 DEPTH_OFFSETS: list[str]
 MAX_VOXELS: int
 LUT_SIZE: int
+MAX_PLANES: int
+MAX_TILE: int
 
 def volume_name(kind: str, name: str) -> str: ...
 def check_window(low: float, high: float) -> None: ...

@@ -15,7 +15,7 @@ import os
 
 import numpy as np
 
-from gridweave import _native
+from gridweave import _native, checks
 from gridweave.errors import FormatError, UsageError
 from gridweave.layout import parse_size
 from gridweave.render import Progress, Scene
@@ -108,8 +108,9 @@ def radiosity(
     for name, v, hi in (("vpls", vpls, MAX_VPLS), ("tile", tile, 64)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= hi:
             raise UsageError(f"{name} must be an integer between 1 and {hi}, got {v!r}")
-    c = float(clamp)
-    if not (np.isfinite(c) and 0 <= c < 1):
+    seed = checks.seed(seed)
+    c = checks.real("clamp", clamp)
+    if not 0 <= c < 1:
         raise UsageError(f"clamp must be in [0, 1) (a fraction of the scene's diagonal), got {clamp!r}")
     w, h = parse_size(size)
     from gridweave import gpu

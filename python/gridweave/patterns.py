@@ -80,9 +80,16 @@ def generate(
     n = checks.integer("n", n, 1, MAX_POINTS)  # the kind's own limit is the core's
     dims = checks.integer("dims", dims, 2, 16)
     seed = checks.seed(seed)
-    cells = (tile, tile) if isinstance(tile, (int, np.integer)) else tuple(tile)
+    try:
+        cells = (tile, tile) if isinstance(tile, (int, np.integer)) else tuple(tile)
+    except TypeError:
+        cells = ()
     if len(cells) != 2 or not all(isinstance(c, (int, np.integer)) and not isinstance(c, bool) for c in cells):
         raise UsageError(f"tile must be a whole number of pixels or a pair of them, got {tile!r}")
+    from gridweave.layout import MAX_SIDE  # (layout imports this module)
+
+    for c in cells:  # no pattern is made for a tile larger than the largest image
+        checks.integer("tile", c, 1, MAX_SIDE)
     with usage_errors():
         return _native.generate_pattern(kind, n, dims, seed, bool(randomize), (int(cells[0]), int(cells[1])),
                                         progress=progress)

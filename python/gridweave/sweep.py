@@ -64,6 +64,11 @@ KEY_COLUMNS: tuple[str, ...] = ("kind", "scene", "method", "pattern", "spp", "ti
 #: not include it; 0 for the other patterns, whose render times include their basis).
 METRICS: tuple[str, ...] = ("rmse", "visible_rmse", "neighbor_corr", "seconds", "basis_seconds")
 RESULTS = "results.parquet"
+#: Most cells one sweep may hold (a typo such as ``seeds = "0-100000000"`` is refused before
+#: any cell is made).
+MAX_CELLS: int = 100_000
+#: Largest sweep configuration file read.
+MAX_CONFIG_BYTES: int = 1 << 24
 _SCENE_KEYS = {"scenes", "methods", "patterns", "spp", "tiles", "seeds", "size", "filter", "reference_spp"}
 _VOLUME_KEYS = {"volumes", "methods", "patterns", "planes", "tiles", "seeds", "size", "view", "reference_planes"}
 
@@ -91,28 +96,51 @@ class Cell:
         return json.dumps(asdict(self), sort_keys=True)
 
 
-def _one_int(g: dict[str, Any], key: str, default: int, i: int) -> int:
-    """A grid's one reference count: an integer of at least 1, else `default` when absent.
+def _one_int(g: dict[str, Any], key: str, default: int, hi: int) -> int:
+    """A grid's one reference count: an integer from 1 to ``hi``, else `default` when absent.
 
     One reference per grid: a list would silently keep its first entry, so it is refused.
     """
     v = g.get(key, default)
     if key in g and not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
-        raise UsageError(f"grid {i + 1}: {key} must be one integer, at least 1, got {v!r}")
+        raise UsageError(f"{key} must be one integer, at least 1, got {v!r}")
+    if v > hi:
+        raise UsageError(f"{key} must be at most {hi}, got {v!r}")
     return v
 
 
-def _ints(value: Any, name: str) -> list[int]:
+def _ints(value: Any, name: str, lo: int, hi: int) -> list[int]:
+    """A list of integers in [lo, hi], or an inclusive range 'A-B' of at most MAX_CELLS of them."""
     if isinstance(value, str):
         try:
-            lo, _, hi = value.partition("-")
-            return list(range(int(lo), int(hi or lo) + 1))
+            a, _, b = value.partition("-")
+            first, last = int(a), int(b or a)
         except ValueError:
             raise UsageError(f"{name} must be a list of integers or a range 'A-B', got {value!r}") from None
-    vals = value if isinstance(value, list) else [value]
+        if last < first or last - first >= MAX_CELLS:
+            raise UsageError(f"{name} range {value!r} must run upwards over 1 to {MAX_CELLS} values")
+        vals = [first, last]
+    else:
+        vals = value if isinstance(value, list) else [value]
     if not vals or not all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
         raise UsageError(f"{name} must be a list of integers or a range 'A-B', got {value!r}")
-    return vals
+    if bad := [v for v in vals if not lo <= v <= hi]:
+        raise UsageError(f"{name} must lie between {lo} and {hi}, got {bad[0]}")
+    return list(range(first, last + 1)) if isinstance(value, str) else vals
+
+
+def _tiles(value: Any, volume: bool) -> list[float]:
+    """Tiles: positive real numbers (volumes: whole numbers up to the core's largest tile)."""
+    from gridweave.volume import MAX_TILE
+
+    vals = value if isinstance(value, list) else [value]
+    kinds = (int,) if volume else (int, float)
+    if not vals or not all(isinstance(v, kinds) and not isinstance(v, bool) for v in vals):
+        raise UsageError(f"tiles must be a list of {'integers' if volume else 'numbers'}, got {value!r}")
+    if bad := [v for v in vals if not (np.isfinite(v) and 0 < v <= (MAX_TILE if volume else np.inf))]:
+        raise UsageError(f"tiles must be {'from 1 to ' + str(MAX_TILE) if volume else 'finite and positive'}, "
+                         f"got {bad[0]}")
+    return [float(v) for v in vals]
 
 
 def _strings(value: Any, name: str) -> list[str]:
@@ -122,8 +150,39 @@ def _strings(value: Any, name: str) -> list[str]:
     return vals
 
 
+def _check_grid(volume: bool, names: list[str], methods: list[str], patterns: list[str], tiles: list[float],
+                size: tuple[int, int], filt: str) -> None:
+    """Refuse a grid's scenes (or volumes), patterns, filter and tiles before anything renders:
+    the renderers' own checks, on the arguments alone."""
+    from gridweave import volume as gv
+    from gridweave.errors import usage_errors
+    from gridweave.patterns import KINDS
+    from gridweave.render import Scene, check_tile, render
+
+    if volume:
+        for name in names:
+            if gv.builtin_spec(name) is None and not Path(name).is_file():
+                raise UsageError(f"volume {name!r} is neither a built-in ({', '.join(gv.BUILTINS)}, name:N) "
+                                 "nor a file")
+        with usage_errors():
+            for p in patterns:
+                gv._native.volume_name("offsets", p)
+        return
+    for name in names:
+        Scene(name)
+    if bad := [p for p in patterns if p not in KINDS]:
+        raise UsageError(f"unknown patterns {bad}; known: {', '.join(KINDS)}")
+    if "interleaved" in methods:
+        check_tile(max(tiles), size)
+    for m in methods:  # the filter's grammar (and what each method takes) is the core's: a 1-pixel render reads it
+        render("constant", m, 1, 1, "regular", (1, 1), 0, filt)
+
+
 def expand(config: dict[str, Any]) -> list[Cell]:
     """The cells of a sweep configuration (a parsed TOML document), sorted, without duplicates.
+
+    Every value is checked here, before anything renders: a bad scene, pattern, count, tile,
+    seed, filter or view is a :class:`~gridweave.errors.UsageError` that names its grid.
 
     Examples
     --------
@@ -134,8 +193,6 @@ def expand(config: dict[str, Any]) -> list[Cell]:
     >>> len(cells), sorted({(c.method, c.tile) for c in cells})
     (6, [('accumulation', 1.0), ('interleaved', 2.0), ('interleaved', 4.0)])
     """
-    from gridweave.layout import METHODS, parse_size
-
     grids = config.get("grid")
     if not isinstance(grids, list) or not grids:
         raise UsageError("a sweep needs at least one [[grid]] block")
@@ -143,52 +200,82 @@ def expand(config: dict[str, Any]) -> list[Cell]:
     for i, g in enumerate(grids):
         if not isinstance(g, dict):
             raise UsageError(f"grid {i + 1} must be a table")
-        volume = "volumes" in g
-        allowed = _VOLUME_KEYS if volume else _SCENE_KEYS
-        if unknown := set(g) - allowed:
-            raise UsageError(f"grid {i + 1}: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
-        names = _strings(g.get("volumes" if volume else "scenes"), "volumes" if volume else "scenes")
-        methods = _strings(g.get("methods", ["interleaved"]), "methods")
-        known = ("slices", "interleaved", "raymarch") if volume else METHODS
-        if bad := [m for m in methods if m not in known]:
-            raise UsageError(f"grid {i + 1}: unknown methods {bad}; known: {', '.join(known)}")
-        patterns = _strings(g.get("patterns", ["blue-noise"]), "patterns")
-        counts = _ints(g.get("planes" if volume else "spp", [60] if volume else [4]), "planes" if volume else "spp")
-        tiles = [float(t) for t in g.get("tiles", [2])]
-        seeds = _ints(g.get("seeds", [0]), "seeds")
-        w, h = parse_size(g.get("size", "256x256"))
-        if volume:
-            view = g.get("view", [0.0, -1.0, 0.0])
-            if not (isinstance(view, list) and len(view) == 3 and all(isinstance(v, (int, float)) for v in view)):
-                raise UsageError(f"grid {i + 1}: view must be three numbers, got {view!r}")
-            view_s = ",".join(f"{float(v):g}" for v in view)
-            ref = _one_int(g, "reference_planes", 2048, i)
-            filt = "box"
-        else:
-            view_s = ""
-            ref = _one_int(g, "reference_spp", 0, i)
-            filt = str(g.get("filter", "box"))
-        for name in names:
-            for m in methods:
-                plain = m == "slices"
-                tiled = m in ("interleaved", "raymarch")
-                for p in ["zero"] if plain else patterns:
-                    for n in counts:
-                        for t in tiles if tiled else [1.0]:
-                            for s in seeds[:1] if plain else seeds:
-                                cells.add(Cell("volume" if volume else "scene", name, m, p, n, t, s, w, h, filt,
-                                               view_s, ref))
+        try:
+            cells.update(_grid_cells(g, MAX_CELLS - len(cells)))
+        except UsageError as e:
+            raise UsageError(f"grid {i + 1}: {e}") from None
     return sorted(cells)
+
+
+def _grid_cells(g: dict[str, Any], room: int) -> list[Cell]:
+    """The cells of one ``[[grid]]`` block (at most ``room`` of them), every value checked."""
+    from gridweave.checks import MAX_SEED
+    from gridweave.io.orientation import direction
+    from gridweave.layout import METHODS, parse_size
+    from gridweave.render import MAX_SPP
+    from gridweave.volume import MAX_PLANES
+
+    volume = "volumes" in g
+    allowed = _VOLUME_KEYS if volume else _SCENE_KEYS
+    if unknown := set(g) - allowed:
+        raise UsageError(f"unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
+    names = _strings(g.get("volumes" if volume else "scenes"), "volumes" if volume else "scenes")
+    methods = _strings(g.get("methods", ["interleaved"]), "methods")
+    known = ("slices", "interleaved", "raymarch") if volume else METHODS
+    if bad := [m for m in methods if m not in known]:
+        raise UsageError(f"unknown methods {bad}; known: {', '.join(known)}")
+    patterns = _strings(g.get("patterns", ["blue-noise"]), "patterns")
+    counts = _ints(g.get("planes" if volume else "spp", [60] if volume else [4]), "planes" if volume else "spp",
+                   1, MAX_PLANES if volume else MAX_SPP)
+    tiles = _tiles(g.get("tiles", [2]), volume)
+    seeds = _ints(g.get("seeds", [0]), "seeds", 0, MAX_SEED)
+    w, h = parse_size(g.get("size", "256x256"))
+    if volume:
+        view = g.get("view", [0.0, -1.0, 0.0])
+        if not (isinstance(view, list) and len(view) == 3 and all(isinstance(v, (int, float)) for v in view)):
+            raise UsageError(f"view must be three numbers, got {view!r}")
+        view_s = ",".join(f"{float(v):g}" for v in direction(view))
+        ref = _one_int(g, "reference_planes", 2048, MAX_PLANES)
+        filt = "box"
+    else:
+        view_s = ""
+        ref = _one_int(g, "reference_spp", 0, MAX_SPP)
+        filt = g.get("filter", "box")
+        if not isinstance(filt, str):
+            raise UsageError(f"filter must be a name like 'box' or 'tent:1.5', got {filt!r}")
+    n_tiled = sum(m in ("interleaved", "raymarch") for m in methods)
+    if len(names) * (n_tiled * len(tiles) + len(methods) - n_tiled) * len(patterns) * len(counts) * len(seeds) > room:
+        raise UsageError(f"the sweep would hold more than the limit of {MAX_CELLS} cells")
+    _check_grid(volume, names, methods, patterns, tiles if n_tiled else [1.0], (w, h), filt)
+    cells = []
+    for name in names:
+        for m in methods:
+            plain = m == "slices"
+            tiled = m in ("interleaved", "raymarch")
+            for p in ["zero"] if plain else patterns:
+                for n in counts:
+                    for t in tiles if tiled else [1.0]:
+                        for s in seeds[:1] if plain else seeds:
+                            cells.append(Cell("volume" if volume else "scene", name, m, p, n, t, s, w, h, filt,
+                                              view_s, ref))
+    return cells
 
 
 def load_config(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read a sweep's TOML file (a clear error for a missing or malformed file)."""
+    from gridweave.errors import FormatError
+    from gridweave.io import bounded
+
     p = Path(path)
-    if not p.is_file():
+    if not p.exists():
         raise UsageError(f"sweep configuration not found: {p}")
+    if not p.is_file():
+        raise UsageError(f"sweep configuration {p} is not a file")
     try:
-        return tomllib.loads(p.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        return tomllib.loads(bounded.read_text(p, MAX_CONFIG_BYTES))
+    except FormatError as e:
+        raise UsageError(str(e)) from None
+    except tomllib.TOMLDecodeError as e:
         raise UsageError(f"{p}: not a valid TOML file: {e}") from None
 
 
@@ -271,10 +358,15 @@ def read_results(out: str | os.PathLike[str]) -> Any:
     path = Path(out) / RESULTS
     if not path.exists():
         return _frame([])
+    from gridweave.errors import FormatError
+
     try:
         df = pd.read_parquet(path)
     except Exception as e:  # noqa: BLE001 - any unreadable table gets the same message
-        raise UsageError(f"{path} is not a results table of a sweep ({e}); move it away to start anew") from None
+        raise FormatError(f"{path} is not a results table of a sweep ({e}); move it away to start anew") from None
+    if missing := [k for k in KEY_COLUMNS if k not in df.columns]:
+        raise FormatError(f"{path} is not a results table of a sweep (no columns {missing}); move it away to start "
+                          "anew")
     for m in METRICS:  # a table from before a measurement was added: not measured
         if m not in df.columns:
             df[m] = np.nan
@@ -395,16 +487,23 @@ def run(config: dict[str, Any], out: str | os.PathLike[str], *, scheduler: str |
     (1, 1)
     """
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out} is a file; the results go into a folder")
     cells = expand(config)
     done = read_results(out)
     rows = done.to_dict("records")
-    have = {_cell_of(r).key for r in rows}
+    try:
+        have = {_cell_of(r).key for r in rows}
+    except (TypeError, ValueError) as e:
+        from gridweave.errors import FormatError
+
+        raise FormatError(f"{out / RESULTS} holds a row that is not a cell ({e}); move it away to start anew") from None
     todo = [c for c in cells if c.key not in have]
     if workers < 1:
         raise UsageError(f"workers must be at least 1, got {workers}")
     if not todo:
         return _frame(rows)
-    out.mkdir(parents=True, exist_ok=True)
+    known = len(rows)
     stream = _serial(todo) if serial else _dask(todo, scheduler, workers)
     if progress is not None:
         stream = iter(progress(stream, len(todo)))
@@ -416,7 +515,8 @@ def run(config: dict[str, Any], out: str | os.PathLike[str], *, scheduler: str |
                 _write(out, rows)
                 last = time.monotonic()
     finally:
-        _write(out, rows)  # what finished is kept, also on Ctrl-C or a failed cell
+        if len(rows) > known:  # what finished is kept, also on Ctrl-C or a failed cell
+            _write(out, rows)
     return _frame(rows)
 
 

@@ -15,6 +15,7 @@ NaN policy: a volume with NaN voxels is refused (:class:`~gridweave.errors.Forma
 from __future__ import annotations
 
 import json
+import numbers
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -34,6 +35,9 @@ BUILTINS: dict[str, int] = {"mlobb": 41, "phantom": 128}
 #: The volume methods and the depth-offset kinds, as the core names them.
 METHODS: tuple[str, ...] = tuple(_native.VOLUME_METHODS)
 OFFSETS: tuple[str, ...] = tuple(_native.DEPTH_OFFSETS)
+#: The core's limits: most planes of a render, largest interleaving tile side.
+MAX_PLANES: int = int(_native.MAX_PLANES)
+MAX_TILE: int = int(_native.MAX_TILE)
 
 
 @dataclass(eq=False)
@@ -87,7 +91,7 @@ class Volume:
 
     def _store(self) -> None:
         """Make the native copy of ``data`` (in its stored type) with ``window``."""
-        lo, hi = (float(w) for w in self.window)
+        lo, hi = window_pair(self.window)
         if isinstance(self.data, _native.StoredVolume) and self.data.window == (lo, hi):
             self._keep(self.data)  # made natively (the built-ins): no copy
             return
@@ -254,7 +258,8 @@ class Volume:
         if a.dtype.kind == "f":
             bad = int(np.count_nonzero(~np.isfinite(a)))
             if bad and nan == "error":
-                raise FormatError(f"{name}: {bad} voxels are NaN or infinite (pass nan='zero' to map them to 0)")
+                raise FormatError(f"{name}: {bad} voxels are NaN or infinite (pass nan='zero', --nan zero, to map "
+                                  "them to 0)")
         else:
             bad = 0
         if bad:
@@ -262,7 +267,7 @@ class Volume:
             lo_v, hi_v = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 0.0)
         else:
             lo_v, hi_v = float(a.min()), float(a.max())
-        lo, hi = (lo_v, hi_v) if window is None else (float(window[0]), float(window[1]))
+        lo, hi = (lo_v, hi_v) if window is None else window_pair(window)
         if not (np.isfinite(lo) and np.isfinite(hi)):
             raise UsageError(f"the window must be finite, got {lo}, {hi}")
         if window is not None and hi <= lo:
@@ -277,6 +282,12 @@ class Volume:
         coarse = storable_type(a.dtype) == np.float32 and a.dtype != np.float32 and \
             reach * float(np.finfo(np.float32).eps) > (hi - lo) / _native.LUT_SIZE
         if not (wide or coarse):
+            if window is None and hi > lo:
+                try:  # the data's own range: one the lookup cannot take is the data's fault, not an argument's
+                    _native.check_window(lo, hi)
+                except ValueError:
+                    raise FormatError(f"{name}: its values span only {lo:g} to {hi:g}, too narrow a range for the "
+                                      "transfer function's lookup; give a wider window (--window LO,HI)") from None
             out = storable(a)
             if bad:  # NaN to the window's low end (0 after normalisation), in a copy
                 out = np.where(np.isfinite(out), out, np.float32(lo)).astype(np.float32)
@@ -285,6 +296,25 @@ class Volume:
         vol = cls(out, sp, name, dtype_name(dt), (lo_v, hi_v), (0.0, 1.0), tf)
         vol.meta["window"] = [lo, hi]  # the window the values were normalised by
         return vol
+
+
+def window_pair(window: Any) -> tuple[float, float]:
+    """A window as two floats (low, high), or a :class:`~gridweave.errors.UsageError`.
+
+    Examples
+    --------
+    >>> window_pair((0, 255))
+    (0.0, 255.0)
+    """
+    try:
+        lo, hi = window
+    except (TypeError, ValueError):
+        lo = hi = None
+    if isinstance(window, (str, bytes)) or not all(
+            isinstance(w, (numbers.Real, np.integer, np.floating)) and not isinstance(w, (bool, np.bool_))
+            for w in (lo, hi)):
+        raise UsageError(f"a window is two numbers (low, high), got {window!r}")
+    return float(lo), float(hi)  # type: ignore[arg-type]
 
 
 def _normalise(a: np.ndarray, lo: float, hi: float, nonfinite_to_zero: bool = False) -> np.ndarray:
@@ -354,6 +384,27 @@ def builtin(name: str, n: int | None = None) -> Volume:
                   "mlobb" if name == "mlobb" else "phantom")
 
 
+def builtin_spec(name: str) -> tuple[str, int | None] | None:
+    """``(name, side)`` when ``name`` names a built-in volume (``mlobb``, ``phantom:64``) and no
+    file of that name exists, else None; a bad side is a :class:`~gridweave.errors.UsageError`.
+
+    Examples
+    --------
+    >>> builtin_spec("mlobb:81"), builtin_spec("head.nrrd")
+    (('mlobb', 81), None)
+    """
+    base, _, arg = str(name).partition(":")
+    if base not in BUILTINS or Path(name).exists():
+        return None
+    if not arg:
+        return base, None
+    try:
+        n = int(arg)
+    except ValueError:
+        raise UsageError(f"built-in size {arg!r} is not an integer (e.g. mlobb:81)") from None
+    return base, checks.integer("built-in size", n, 2, 1024)
+
+
 def load_volume(path: str | os.PathLike[str], *, dims: tuple[int, int, int] | None = None,
                 dtype: str | None = None, byte_order: str = "little", header_bytes: int = 0,
                 spacing: tuple[float, float, float] | None = None, window: tuple[float, float] | None = None,
@@ -378,15 +429,20 @@ def load_volume(path: str | os.PathLike[str], *, dims: tuple[int, int, int] | No
     (41, 41, 41)
     """
     s = str(path)
-    base, _, arg = s.partition(":")
-    if base in BUILTINS and not Path(s).exists():
-        try:
-            n = checks.integer("built-in size", int(arg), 2, 1024) if arg else None
-        except ValueError:
-            raise UsageError(f"built-in size {arg!r} is not an integer (e.g. mlobb:81)") from None
+    spec = builtin_spec(s)
+    if spec is not None:
+        base, n = spec
+        ignored = [k for k, given in (("dims", dims is not None), ("dtype", dtype is not None),
+                                       ("header_bytes", header_bytes != 0), ("key", key is not None)) if given]
+        if ignored:
+            raise UsageError(f"{', '.join(ignored)}: for volume files, not for the built-in {base!r}")
+        if volume_index not in (None, 0):
+            raise UsageError(f"the built-in {base!r} is one 3-D volume; it has no volume {volume_index}")
         v = builtin(base, n)
         if spacing is not None:
             v.spacing = check_spacing(spacing)
+        if window is not None:
+            v.window = window_pair(window)
         if tf:
             v.tf = tf
         return v
@@ -531,8 +587,8 @@ def render_volume(volume: Volume | str | os.PathLike[str], tf: str | os.PathLike
     with usage_errors():  # the names the core accepts, in its spelling
         method = _native.volume_name("method", str(method))
         offsets = _native.volume_name("offsets", str(offsets))
-    planes = checks.integer("planes", planes, 1)
-    tile = checks.integer("tile", tile, 1)
+    planes = checks.integer("planes", planes, 1, MAX_PLANES)
+    tile = checks.integer("tile", tile, 1, MAX_TILE)
     seed = checks.seed(seed)
     early_termination = checks.real("early_termination", early_termination, 0, 1)
     w, h = parse_size(size)

@@ -344,6 +344,8 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEPTH_OFFSETS", DepthOffsets::NAMES.to_vec())?;
     m.add("MAX_VOXELS", volume::MAX_VOXELS)?;
     m.add("LUT_SIZE", volume::LUT_SIZE)?;
+    m.add("MAX_PLANES", volume::MAX_PLANES)?;
+    m.add("MAX_TILE", volume::MAX_TILE)?;
     m.add_function(wrap_pyfunction!(volume_name, m)?)?;
     m.add_function(wrap_pyfunction!(check_window, m)?)?;
     m.add_function(wrap_pyfunction!(render_volume, m)?)?;

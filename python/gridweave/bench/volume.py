@@ -36,11 +36,12 @@ from gridweave.bench import DATA, best_times
 from gridweave.bench.raster import write_bandwidth
 
 
-def _subject(volume: str | os.PathLike[str] | None) -> tuple[gv.Volume, dict[str, Any]]:
+def _subject(volume: gv.Volume | str | os.PathLike[str] | None) -> tuple[gv.Volume, dict[str, Any]]:
     """The given volume (seen from -y), else CThead from the shared data, else the phantom."""
     ct = DATA / "CThead.nhdr"
     if volume is not None:
-        return gv.load_volume(volume), {"view": (0.0, -1.0, 0.0), "up": None}
+        vol = volume if isinstance(volume, gv.Volume) else gv.load_volume(volume)
+        return vol, {"view": (0.0, -1.0, 0.0), "up": None}
     if ct.exists():
         return gv.load_volume(ct), {"view": (0.0, -1.0, 0.0), "up": (0.0, 0.0, -1.0)}
     return gv.load_volume("phantom:256"), {"view": (0.0, -1.0, 0.5), "up": None}
@@ -258,7 +259,7 @@ def memory_bench(quick: bool) -> dict[str, Any]:
     return {"rows": rows}
 
 
-def volume_bench(quick: bool = False, volume: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+def volume_bench(quick: bool = False, volume: gv.Volume | str | os.PathLike[str] | None = None) -> dict[str, Any]:
     """Every volume benchmark on ``volume`` (default: see the module docstring); ``rows`` flattens
     them for the text report."""
     vol, cam = _subject(volume)

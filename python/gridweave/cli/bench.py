@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from gridweave import bench
+from gridweave.errors import UsageError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -28,10 +29,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from gridweave.cli.progress import track
 
-    out: dict[str, Any] = {"machine": bench.machine()}
     names = list(bench.BENCHES) if args.what == "all" else [args.what]
+    volume: Any = None
+    if args.volume is not None:
+        if "volume" not in names:
+            raise UsageError(f"--volume is for the volume benchmark (gridweave bench volume), not {args.what}")
+        from gridweave.volume import load_volume
+
+        volume = load_volume(args.volume)  # a bad file fails here, before any benchmark runs
+    out: dict[str, Any] = {"machine": bench.machine()}
     for name in track(names, "benchmarks", quiet=args.json or args.quiet):
-        options = {"volume": args.volume} if name == "volume" and args.volume else {}
+        options = {"volume": volume} if name == "volume" and volume is not None else {}
         out[name] = bench.run(name, quick=args.quick, **options)
     if args.json:
         print(json.dumps(out, indent=2, default=lambda o: float(o) if isinstance(o, np.floating) else str(o)))

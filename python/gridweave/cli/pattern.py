@@ -33,6 +33,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.sets < 1:
         raise UsageError(f"--sets must be at least 1, got {args.sets}")
+    if args.sets > 1 and args.sets * max(args.n, 1) > patterns.MAX_POINTS:
+        # one file holds every set: their points together stay within one pattern's limit
+        raise UsageError(f"--sets {args.sets} of {args.n} points is more than the limit of {patterns.MAX_POINTS} "
+                         "points in one file")
     from gridweave.cli.progress import NativeBar, track
 
     with NativeBar(f"{args.kind} relaxation", args.quiet or args.sets > 1) as bar:

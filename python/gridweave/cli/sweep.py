@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -37,6 +38,13 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    # each worker is a process with its own copy of the renderers: more than a few per CPU
+    # thread only costs memory (every render is multithreaded already)
+    most = 4 * (os.cpu_count() or 1)
+    if args.workers > most and not args.scheduler:
+        raise UsageError(f"--workers {args.workers} is more than 4 per CPU thread ({most} here)")
+    if args.scheduler:
+        _check_address(args.scheduler)
     config = sweep.load_config(args.config)
     out = Path(args.out) if args.out else Path("out") / "sweeps" / Path(args.config).stem
     cells = sweep.expand(config)
@@ -52,3 +60,29 @@ def run(args: argparse.Namespace) -> int:
         sweep.plot(df, out)
     status(f"{len(df)} cells in {out / sweep.RESULTS}", args.quiet)
     return 0
+
+
+def _check_address(address: str) -> None:
+    """Refuse a scheduler address that Dask cannot parse, before anything connects.
+
+    Examples
+    --------
+    >>> _check_address("tcp://10.0.0.1:8786")
+    >>> _check_address("10.0.0.1")
+    Traceback (most recent call last):
+    ...
+    gridweave.errors.UsageError: --scheduler '10.0.0.1': missing port number in address '10.0.0.1' (use tcp://HOST:PORT)
+    """
+    from distributed.comm import parse_address
+    from distributed.comm.addressing import parse_host_port
+    from distributed.comm.registry import get_backend
+
+    from gridweave.errors import UsageError
+
+    try:
+        scheme, loc = parse_address(address)
+        get_backend(scheme)
+        if scheme in ("tcp", "tls"):
+            parse_host_port(loc)
+    except (ValueError, TypeError) as e:
+        raise UsageError(f"--scheduler {address!r}: {e} (use tcp://HOST:PORT)") from None

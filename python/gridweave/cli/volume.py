@@ -99,6 +99,10 @@ def run(args: argparse.Namespace) -> int:
     out_ext = "png" if args.out == "-" else args.out.lower().rsplit(".", 1)[-1]
     if out_ext not in ("png", "exr", "npy"):
         raise UsageError(f"{args.out}: unknown image format; use .png, .exr or .npy")
+    if args.metrics and args.metrics != "-" and not args.metrics.lower().endswith(".json"):
+        raise UsageError(f"--metrics {args.metrics}: the file must end in .json")
+    if args.out == "-" and (args.metrics == "-" or args.json):
+        raise UsageError("standard output takes the image (-o -) or the JSON (--json, --metrics -), not both")
     status(f"loading {args.volume}", args.quiet)
     vol = gv.load_volume(args.volume, dims=dims, dtype=args.dtype, byte_order=args.byte_order,
                         spacing=spacing, window=window, nan=args.nan, volume_index=args.volume_index,
@@ -121,8 +125,6 @@ def run(args: argparse.Namespace) -> int:
         metrics = {k: m[k] for k in ("rmse", "psnr", "flip", "flip_note", "visible_rmse", "neighbor_corr") if k in m}
         metrics.update(volume=vol.name, method=args.method, planes=args.planes, tile=args.tile,
                        reference_planes=args.reference_planes, bits8=args.bits8)
-    if args.out == "-" and (args.metrics == "-" or args.json):
-        raise UsageError("standard output takes the image (-o -) or the JSON (--json, --metrics -), not both")
     save_image(args.out, img)
     if metrics is not None:
         with atomic_path(args.metrics) as tmp:

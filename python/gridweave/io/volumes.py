@@ -747,6 +747,8 @@ def load_raw(path: str | os.PathLike[str], dims: tuple[int, int, int], dtype: st
     if n > MAX_VOXELS:
         raise UsageError(f"{n} voxels is more than the limit of {MAX_VOXELS}")
     size = path.stat().st_size - header_bytes
+    if size < 0:
+        raise FormatError(f"{path}: header_bytes {header_bytes} is more than the file's {size + header_bytes} bytes")
     if size != n * dt.itemsize:
         raise FormatError(f"{path}: {size} bytes of data, but {nx} x {ny} x {nz} {dtype} needs {n * dt.itemsize}"
                           " (wrong dims, type or header size?)")
@@ -852,14 +854,24 @@ def read_volume_file(path: str | os.PathLike[str], *, dims: tuple[int, int, int]
     """
     p = Path(path)
     name = p.name.lower()
-    if name.endswith((".nrrd", ".nhdr")):
-        return load_nrrd(p, volume_index, allow_external)
     # an .img is one half of a NIfTI pair when its .hdr is beside it, else raw voxels
     stem = p.name[:-7] if name.endswith(".img.gz") else p.name[:-4] if name.endswith(".img") else None
     pair = stem is not None and any(p.with_name(stem + e).exists() for e in (".hdr", ".hdr.gz"))
-    if name.endswith((".nii", ".nii.gz", ".hdr", ".hdr.gz")) or pair:
+    nrrd, nifti = name.endswith((".nrrd", ".nhdr")), name.endswith((".nii", ".nii.gz", ".hdr", ".hdr.gz")) or pair
+    numpy = name.endswith((".npy", ".npz"))
+    # what only a raw file takes: a header that says otherwise must not be silently overruled
+    raw_only = [k for k, given in (("dims", dims is not None), ("dtype", dtype is not None),
+                                   ("header_bytes", header_bytes != 0), ("byte_order", byte_order != "little")) if given]
+    if raw_only and (nrrd or nifti or numpy):
+        raise UsageError(f"{p.name}: {', '.join(raw_only)}: for raw files only (this file's header gives "
+                         "its sizes and type)")
+    if volume_index not in (None, 0) and not (nrrd or nifti):
+        raise UsageError(f"{p.name} holds one 3-D volume; it has no volume {volume_index}")
+    if nrrd:
+        return load_nrrd(p, volume_index, allow_external)
+    if nifti:
         return load_nifti(p, volume_index)
-    if name.endswith((".npy", ".npz")):
+    if numpy:
         arr = load_numpy(p, key)
         if arr.ndim != 3:
             raise FormatError(f"{p}: a volume array must be 3-D (z, y, x), got shape {arr.shape}")
