@@ -861,7 +861,8 @@ def read_volume_file(path: str | os.PathLike[str], *, dims: tuple[int, int, int]
     numpy = name.endswith((".npy", ".npz"))
     # what only a raw file takes: a header that says otherwise must not be silently overruled
     raw_only = [k for k, given in (("dims", dims is not None), ("dtype", dtype is not None),
-                                   ("header_bytes", header_bytes != 0), ("byte_order", byte_order != "little")) if given]
+                                   ("header_bytes", header_bytes != 0), ("byte_order", byte_order != "little"))
+                if given]
     if raw_only and (nrrd or nifti or numpy):
         raise UsageError(f"{p.name}: {', '.join(raw_only)}: for raw files only (this file's header gives "
                          "its sizes and type)")
