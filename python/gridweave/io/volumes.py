@@ -90,8 +90,8 @@ _NIFTI_TYPES = {2: "u1", 4: "i2", 8: "i4", 16: "f4", 64: "f8", 256: "i1", 512: "
 _CHUNK = 1 << 24
 
 
-def _read_exact(f: IO[bytes], nbytes: int, what: str) -> bytearray:
-    """Read exactly ``nbytes`` in chunks and check nothing follows."""
+def _read_exact(f: IO[bytes], nbytes: int, what: str, last: bool = True) -> bytearray:
+    """Read exactly ``nbytes`` in chunks and, if ``last``, check nothing follows."""
     buf = bytearray()
     try:
         while len(buf) < nbytes:
@@ -99,7 +99,7 @@ def _read_exact(f: IO[bytes], nbytes: int, what: str) -> bytearray:
             if not part:
                 break
             buf += part
-        extra = f.read(1)
+        extra = f.read(1) if last else b""
     except (EOFError, OSError, zlib.error) as e:
         raise FormatError(f"{what}: the data is corrupt or truncated ({type(e).__name__})") from None
     if len(buf) < nbytes:
@@ -672,9 +672,8 @@ def load_nifti(path: str | os.PathLike[str], volume_index: int | None = None,
         with opener(img_path) as f:
             if _read_upto(f, start + k * one) < start + k * one:  # past the header and extensions
                 raise FormatError(f"{what}: truncated before the data of volume {k}")
-            buf = _read_exact(f, one, what) if k == nt - 1 else bytearray(f.read(one))  # one volume: bounded
-            if len(buf) < one:
-                raise FormatError(f"{what}: truncated: volume {k} needs {one} bytes of data, the file has {len(buf)}")
+            # in chunks: memory grows with the data present, not with the size the header declares
+            buf = _read_exact(f, one, what, last=k == nt - 1)
     except (OSError, EOFError, zlib.error) as e:
         if isinstance(e, FileNotFoundError):
             raise
