@@ -283,3 +283,26 @@ def test_the_api_raises_documented_errors(name: str, call: Callable[[], Any], wo
         with pytest.raises(gridweave.Error) as e:
             call()
     assert words in str(e.value)
+
+
+@pytest.mark.parametrize(("extra", "code", "words"), [([], 1, "standard input: 8 voxels are NaN"),
+                                                      (["--dims", "2,2,2"], 2, "cannot come on standard input")])
+def test_a_volume_on_standard_input_is_named_so(tmp_path: Path, extra: list[str], code: int, words: str) -> None:
+    import subprocess
+    import sys
+
+    src = tmp_path / "v.npy"
+    np.save(src, np.full((2, 2, 2), np.nan, np.float32))
+    with open(src, "rb") as stdin:
+        p = subprocess.run([sys.executable, "-m", "gridweave", "volume", "-", "-o", str(tmp_path / "out.png"),
+                            "--size", "4x4", "--planes", "2", "--quiet", *extra], stdin=stdin, capture_output=True,
+                           text=True, timeout=60)
+    assert p.returncode == code, p.stderr
+    assert p.stderr.startswith("gridweave: error: ") and words in p.stderr and str(tempfile_root()) not in p.stderr
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["v.npy"]
+
+
+def tempfile_root() -> Path:
+    import tempfile
+
+    return Path(tempfile.gettempdir()) / "gridweave-"

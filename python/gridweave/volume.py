@@ -447,11 +447,18 @@ def load_volume(path: str | os.PathLike[str], *, dims: tuple[int, int, int] | No
             v.tf = tf
         return v
     if s == STDIO:  # a volume file on standard input, its format told by its first bytes
+        if dims is not None or dtype is not None or header_bytes:
+            raise UsageError("a raw volume cannot come on standard input (its format is told by its first bytes)")
         with input_path(s, _VOLUME_MAGIC) as tmp:
             if tmp.suffix == "":
                 raise FormatError("standard input: not a NRRD, NIfTI (.nii, .nii.gz) or NumPy volume")
-            return load_volume(tmp, spacing=spacing, window=window, nan=nan, key=key, tf=tf,
-                               volume_index=volume_index)
+            try:
+                vol = load_volume(tmp, spacing=spacing, window=window, nan=nan, key=key, tf=tf,
+                                  volume_index=volume_index)
+            except (FormatError, UsageError) as e:  # the message names the input, not its temporary copy
+                raise type(e)(str(e).replace(str(tmp), "standard input").replace(tmp.name, "standard input")) from None
+            vol.name = "standard input"
+            return vol
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"{p}: no such volume file (built-ins: {', '.join(BUILTINS)})")

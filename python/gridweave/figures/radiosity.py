@@ -15,6 +15,7 @@ import numpy as np
 
 from gridweave import metrics
 from gridweave.figures.claims import PAPER, claim
+from gridweave.io.atomic import atomic_path
 from gridweave.lights import radiosity
 
 VPLS, TILE = 256, 4
@@ -64,7 +65,8 @@ def make(out: Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:
         ax.axis("off")
     fig.suptitle(f"Instant radiosity, cornell {size[0]}x{size[1]}, {VPLS} VPLs, equal cost per pixel")
     fig.tight_layout(rect=(0, 0, 1, 0.92))
-    fig.savefig(out / "radiosity.png", dpi=110)
+    with atomic_path(out / "radiosity.png") as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     c = res["cases"]
     res["claims"] = [claim("Interleaved VPLs + discontinuity filter beat the accumulation buffer at equal cost",
@@ -74,5 +76,6 @@ def make(out: Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:
                            versus_label="accumulation buffer",
                            note=f"§3.4 (and Wald et al. 2002); cornell {size[0]}x{size[1]}, {VPLS} VPLs, tile {TILE}; "
                                 f"{c['all']['seconds'] / c['interleaved_filtered']['seconds']:.1f}x faster than all")]
-    (out / "radiosity.json").write_text(json.dumps(res, indent=2))
+    with atomic_path(out / "radiosity.json") as tmp:
+        tmp.write_text(json.dumps(res, indent=2))
     return res
