@@ -29,6 +29,8 @@ pub(super) struct Fetch<'a> {
     bx: usize,
     by: usize,
     lut: &'a [[f32; 4]; LUT_SIZE],
+    /// Element offset of the voxels prefetched from a lane's cell (0: none).
+    ahead: isize,
 }
 
 impl<'a> Fetch<'a> {
@@ -55,6 +57,7 @@ impl<'a> Fetch<'a> {
             bx: blocks[0],
             by: blocks[1],
             lut,
+            ahead: 0,
         }
     }
 
@@ -108,56 +111,41 @@ impl<'a> Fetch<'a> {
         v
     }
 
-    /// Asks the cache for the voxels of a few lanes' cells `ahead` voxel indices away (a few
-    /// samples further on: the rays step to new voxel rows at every sample, and gathers do not
-    /// train the hardware prefetchers). The lanes are the first two of each half and the last:
-    /// in a packet of a 2 × 2 tile's classes (8 columns by 2 rows) the first lane of every
-    /// class, whose rows lie at another depth. Only a hint: results do not change.
+    /// This fetch prefetching, at every sample, the voxels `offset` elements away from the
+    /// cells of a packet's first and last lanes (see [`super::lanes::prefetch_offset`]).
+    pub(super) fn with_prefetch(mut self, offset: isize) -> Self {
+        self.ahead = offset;
+        self
+    }
+
+    /// Asks the cache for the four voxel rows of the cells of the first and last lanes of `c`
+    /// moved by the prefetch offset: the voxels that the packet a few packets later along the
+    /// band reads at the same sample. The offsets' voxel footprint is new to the cache there
+    /// (each pixel class reads its own voxel rows), and gathers do not train the hardware
+    /// prefetchers. Two lanes: in a packet of one class (a block of two tile rows) they lie on
+    /// its two rows, far enough apart to hold every voxel row the packet meets. Only a hint:
+    /// results do not change, and an address outside the volume is never read.
     #[inline(always)]
-    pub(super) fn prefetch<const L: usize>(&self, c: &[[u32; L]; 3], ahead: &[[f32; L]; 3]) {
+    pub(super) fn prefetch<const L: usize>(&self, c: &[[u32; L]; 3]) {
         #[cfg(target_arch = "x86_64")]
-        {
-            // the chosen lanes' element offsets in one 8-lane vector (the lanes picked by
-            // shuffles, then one lane loop per axis: an axis loop around them would be
-            // vectorised the wrong way), then their prefetches; a voxel index is clamped to
-            // ±2^30 (NaN to −2^30) so its conversion is one vector instruction, and the
-            // offset wraps: far outside the volume, a hint to a wrong address changes nothing
-            const N: usize = 5;
-            let pick = [0, 1 % L, L / 2, (L / 2 + 1) % L, L - 1, 0, 0, 0];
-            // (a function, not a closure: a closure here was not inlined into the slicer)
-            #[inline(always)]
-            fn at<const L: usize>(c: &[u32; L], ahead: &[f32; L], pick: &[usize; 8]) -> [i32; 8] {
-                const LIM: f32 = (1u32 << 30) as f32;
-                let (mut cf, mut v) = ([0f32; 8], [0i32; 8]);
-                for j in 0..8 {
-                    cf[j] = c[pick[j]] as f32 + ahead[pick[j]];
-                }
-                for j in 0..8 {
-                    let f = if cf[j] > -LIM { cf[j] } else { -LIM };
-                    let f = if f < LIM { f } else { LIM };
-                    // SAFETY: f is in [−2^30, 2^30]: its truncation fits an i32.
-                    v[j] = unsafe { f.to_int_unchecked::<i32>() };
-                }
-                v
-            }
-            let x = at(&c[0], &ahead[0], &pick);
-            let y = at(&c[1], &ahead[1], &pick);
-            let z = at(&c[2], &ahead[2], &pick);
-            let (nx, nxy) = (self.nx as i32, self.nxy as i32);
-            let mut b = [0i32; 8];
-            for j in 0..8 {
-                b[j] = z[j]
+        if self.ahead != 0 {
+            let (nx, nxy) = (self.nx as isize, self.nxy as isize);
+            // the element offsets of the two lanes' cells, wrapping: far outside the volume,
+            // a hint to a wrong address changes nothing
+            let at = |l: usize| {
+                (c[2][l] as isize)
                     .wrapping_mul(nxy)
-                    .wrapping_add(y[j].wrapping_mul(nx))
-                    .wrapping_add(x[j]);
-            }
+                    .wrapping_add((c[1][l] as isize).wrapping_mul(nx))
+                    .wrapping_add(c[0][l] as isize)
+                    .wrapping_add(self.ahead)
+            };
+            let (b0, b1) = (at(0), at(L - 1));
             let base = self.voxels.as_byte_ptr().cast::<i8>();
             let size = self.voxels.item_size() as isize;
-            let (nx, nxy) = (nx as isize, nxy as isize);
-            for &bj in &b[..N] {
-                for d in [0, nx, nxy, nxy + nx] {
+            for d in [0, nx, nxy, nxy + nx] {
+                for b in [b0, b1] {
                     // a pointer that may lie outside the volume, never read through
-                    let p = base.wrapping_offset((bj as isize + d) * size);
+                    let p = base.wrapping_offset(b.wrapping_add(d).wrapping_mul(size));
                     // SAFETY: a prefetch is a hint that never faults and never reads into
                     // the program, whatever the address; SSE is part of every x86-64 CPU.
                     unsafe {
@@ -167,7 +155,7 @@ impl<'a> Fetch<'a> {
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
-        let _ = (c, ahead);
+        let _ = c;
     }
 
     /// [`VolumeView::interpolate`] in every lane, in cells from [`Fetch::cells`]: the same

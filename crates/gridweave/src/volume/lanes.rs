@@ -3,15 +3,37 @@
 //! one pass of L-lane operations per sample. Masks are u32 lanes (all ones or zero), so the
 //! lane loops compile to plain vector compares, ands and blends.
 use super::fetch::Fetch;
-use super::geometry::IndexRays;
+use super::geometry::{Geometry, IndexRays};
 use super::occupancy::Occupancy;
 use super::options::q8 as q8_round;
 
 /// Rays per packet: sixteen f32 lanes fill one AVX-512 register (two AVX2 ones).
 pub(super) const LANES: usize = 16;
 
-/// How many samples ahead the packets prefetch voxels.
-pub(super) const PREFETCH: f32 = 6.0;
+/// How many image columns ahead of a packet its samples prefetch voxels: the packets of a
+/// band run left to right, so those voxels are read a few packets later, soon enough to stay
+/// in the cache, late enough for the memory to deliver them. Measured on CThead at 512²
+/// (0.8 voxel per column; a cache line of 16-bit voxels is 38 columns): 24, 40 and 64 took
+/// the same time.
+pub(super) const PREFETCH_COLUMNS: f64 = 40.0;
+
+/// The element offset from a sample's voxels to those that the rays [`PREFETCH_COLUMNS`]
+/// image columns to the right read at the same depth, taken at the image centre and the
+/// middle of the box (exact for an orthographic camera, whose rays are parallel; a hint for
+/// a perspective one); 0 (no prefetching) where the centre ray misses the box.
+pub(super) fn prefetch_offset(geo: &Geometry<'_>) -> isize {
+    let [w, h] = geo.camera.size();
+    let (x, y) = (0.5 * w as f64, 0.5 * h as f64);
+    let r = geo.index_rays::<2>(&[[x, y], [x + PREFETCH_COLUMNS, y]]);
+    if r.hit[0] == 0 {
+        return 0;
+    }
+    let z = 0.5 * (r.z0[0] + r.z1[0]);
+    let d = [0, 1, 2].map(|i| ((r.a[i][1] + z * r.b[i][1]) - (r.a[i][0] + z * r.b[i][0])).round());
+    let [nx, ny, _] = geo.vol.dims();
+    // (float to integer saturates: a far-off offset only prefetches far off)
+    (d[0] + d[1] * nx as f64 + d[2] * (nx * ny) as f64) as isize
+}
 
 /// A renderer's packet function: colours of the rays through up to [`LANES`] pixel positions,
 /// each with its own depth offset (the rays are set up in the packet's SIMD build).
@@ -175,19 +197,6 @@ impl<const L: usize> Lanes<L> {
         }
     }
 
-    /// `n` steps in voxel-index units, per lane (what to prefetch).
-    #[inline(always)]
-    pub(super) fn ahead(&self, n: f32) -> [[f32; L]; 3] {
-        let axis = |i: usize| -> [f32; L] {
-            let mut v = [0f32; L];
-            for l in 0..L {
-                v[l] = self.du[i][l] * n;
-            }
-            v
-        };
-        [axis(0), axis(1), axis(2)]
-    }
-
     /// Whether any lane has samples left.
     #[inline(always)]
     pub(super) fn any(&self) -> bool {
@@ -195,13 +204,13 @@ impl<const L: usize> Lanes<L> {
     }
 
     /// The current sample of every lane as [`sample`](Self::sample), the voxels
-    /// [`PREFETCH`] samples ahead prefetched, with its block visibility and the lanes that
-    /// are active and in a visible block.
+    /// [`PREFETCH_COLUMNS`] ahead prefetched ([`Fetch::prefetch`]), with its block visibility
+    /// and the lanes that are active and in a visible block.
     #[inline(always)]
     pub(super) fn step(&self, f: &Fetch<'_>) -> Step<L> {
         let (u, c, t) = self.sample(f);
         let vis = f.visible(&c);
-        f.prefetch(&c, &self.ahead(PREFETCH));
+        f.prefetch(&c);
         let mut live = [0u32; L];
         for l in 0..L {
             live[l] = self.active[l] & vis[l];

@@ -4,7 +4,7 @@ use super::camera::Camera;
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRays};
-use super::lanes::{any, mask, under, write_out, Lanes, PacketFn, Step, LANES};
+use super::lanes::{any, mask, prefetch_offset, under, write_out, Lanes, PacketFn, Step, LANES};
 use super::occupancy::{BlockRanges, Occupancy};
 use super::options::Compositing;
 use super::tf::TransferFunction;
@@ -145,7 +145,7 @@ impl<'a> RayMarcher<'a> {
 
     /// The per-sample reads of this marcher.
     pub(super) fn fetch(&self) -> Fetch<'_> {
-        Fetch::new(&self.geo.vol, &self.occ, &self.lut)
+        Fetch::new(&self.geo.vol, &self.occ, &self.lut).with_prefetch(prefetch_offset(&self.geo))
     }
 
     /// Runs `render` with the packet function of this marcher's compositing and SIMD path.

@@ -3,7 +3,9 @@ use super::camera::{Camera, Projection};
 use super::classes::ClassLayout;
 use super::fetch::Fetch;
 use super::geometry::{Geometry, IndexRays};
-use super::lanes::{any, mask, over, scale, write_out, Lanes, PacketFn, Step, LANES};
+use super::lanes::{
+    any, mask, over, prefetch_offset, scale, write_out, Lanes, PacketFn, Step, LANES,
+};
 use super::occupancy::{BlockRanges, Occupancy};
 use super::options::Compositing;
 use super::tf::TransferFunction;
@@ -93,7 +95,7 @@ impl<'a> Slicer<'a> {
         } else {
             &self.lut
         };
-        Fetch::new(&self.geo.vol, &self.occ, lut)
+        Fetch::new(&self.geo.vol, &self.occ, lut).with_prefetch(prefetch_offset(&self.geo))
     }
 
     /// A packet of neighbouring rays (the lanes set in `rays.hit`; `out` holds the first

@@ -581,3 +581,84 @@ fn a_packet_lane_equals_its_ray_rendered_alone() {
         assert!(same, "{name}");
     }
 }
+
+#[test]
+fn prefetching_never_changes_an_image() {
+    use super::lanes::LANES;
+    use crate::watch::Watch;
+    // the packets rendered with prefetch offsets from none to far outside the volume
+    let path = crate::wide::SimdPath::current();
+    let render = |off: Option<isize>| {
+        mode_images(
+            path,
+            |s, c, q8, persp| {
+                let f = match off {
+                    Some(o) => s.fetch().with_prefetch(o),
+                    None => s.fetch(),
+                };
+                s.geo
+                    .render_classes(c, Watch::none(), &|pos, o, out| {
+                        if let Some((r, o)) = s.geo.packet::<LANES>(pos, o, out) {
+                            s.composite::<LANES>(&f, &r, &o, q8, persp, out);
+                        }
+                    })
+                    .unwrap()
+            },
+            |m, c, q8| {
+                let f = match off {
+                    Some(o) => m.fetch().with_prefetch(o),
+                    None => m.fetch(),
+                };
+                m.geo
+                    .render_classes(c, Watch::none(), &|pos, o, out| {
+                        if let Some((r, o)) = m.geo.packet::<LANES>(pos, o, out) {
+                            m.march::<LANES>(&f, &r, &o, q8, out);
+                        }
+                    })
+                    .unwrap()
+            },
+        )
+    };
+    let want = render(None);
+    assert!(want.iter().all(|(_, img)| img.iter().any(|&v| v > 0.0)));
+    for off in [0, 1, -7_777, 1 << 40, isize::MAX, isize::MIN] {
+        for ((name, got), (_, want)) in render(Some(off)).iter().zip(&want) {
+            let same = got
+                .iter()
+                .zip(want)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "{name}, prefetch offset {off}");
+        }
+    }
+}
+
+#[test]
+fn the_prefetch_offset_is_the_neighbouring_rays_voxels() {
+    use super::geometry::Geometry;
+    use super::lanes::{prefetch_offset, PREFETCH_COLUMNS};
+    // seen along -y, image columns run along x: the rays PREFETCH_COLUMNS to the right read
+    // the voxels that many pixels (in voxels of the x spacing) away along x
+    let dims = [40, 30, 20];
+    let spacing = [0.5, 1.0, 2.0];
+    let vol = constant_volume(dims, spacing, 0.5);
+    for (view, up) in [
+        ([0.0, -1.0, 0.0], [0.0, 0.0, -1.0]),
+        ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
+    ] {
+        let cam = Camera::new(
+            view,
+            Some(up),
+            Projection::Orthographic,
+            [64, 48],
+            vol.view().radius(),
+        )
+        .unwrap();
+        let geo = Geometry::new(vol.view(), cam.clone(), 10).unwrap();
+        // the world distance between the rays of neighbouring columns
+        let r = geo.index_rays::<2>(&[[10.5, 20.5], [11.5, 20.5]]);
+        let per_column = (r.a[0][1] - r.a[0][0]) * spacing[0];
+        assert!(per_column.abs() > 0.0 && r.a[1][1] == r.a[1][0] && r.a[2][1] == r.a[2][0]);
+        let want = (PREFETCH_COLUMNS * per_column / spacing[0]).round() as isize;
+        assert_eq!(prefetch_offset(&geo), want, "{view:?}");
+    }
+}
