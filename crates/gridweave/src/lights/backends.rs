@@ -12,7 +12,7 @@ use super::area::AreaLight;
 use super::bvh::Bvh;
 use super::camera::{Primary, SurfacePoint};
 use super::direct::{light_sample, NEAR};
-use super::discontinuity::DiscontinuityFilter;
+use super::discontinuity::{key, DiscontinuityFilter, NO_SURFACE};
 use super::geometry::{bounds, world_triangles, WorldTriangle};
 use super::radiosity::{vpl_shadow_res, RadiosityMethod, RadiosityOptions, MAX_TILE};
 use super::scan::NONE;
@@ -300,15 +300,15 @@ impl RadiosityPlan {
             )));
         }
         if self.filter {
-            let surf: Vec<Option<(f64, [f64; 3])>> = self
+            let keys: Vec<[f32; 4]> = self
                 .points
-                .iter()
-                .map(|p| p.map(|s| (s.dist, s.n)))
+                .par_iter()
+                .map(|p| p.map_or(NO_SURFACE, |s| key(s.dist, s.n)))
                 .collect();
-            e = DiscontinuityFilter::new(self.tile).apply(self.size, &e, &surf);
+            e = DiscontinuityFilter::new(self.tile).apply_keyed(self.size, &e, &keys);
         }
         let mut out = vec![0.0f32; w * h * 4];
-        for (k, px) in out.chunks_exact_mut(4).enumerate() {
+        out.par_chunks_exact_mut(4).enumerate().for_each(|(k, px)| {
             let id = self.ids[k];
             let c = if id == NONE {
                 self.background
@@ -328,7 +328,7 @@ impl RadiosityPlan {
                 }
             };
             px.copy_from_slice(&c);
-        }
+        });
         Ok(out)
     }
 }

@@ -7,6 +7,15 @@
 
 use rayon::prelude::*;
 
+/// The compact key of a pixel's surface for the filter's inner loop: distance from the eye
+/// and unit normal, in f32.
+pub(crate) fn key(dist: f64, n: [f64; 3]) -> [f32; 4] {
+    [dist as f32, n[0] as f32, n[1] as f32, n[2] as f32]
+}
+
+/// The key of a pixel without a Lambertian surface: NaN fails both of the filter's tests.
+pub(crate) const NO_SURFACE: [f32; 4] = [f32::NAN; 4];
+
 /// The geometry-aware m × m average of irradiance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DiscontinuityFilter {
@@ -37,6 +46,20 @@ impl DiscontinuityFilter {
         e: &[[f32; 3]],
         surface: &[Option<(f64, [f64; 3])>],
     ) -> Vec<[f32; 3]> {
+        let key: Vec<[f32; 4]> = surface
+            .par_iter()
+            .map(|p| p.map_or(NO_SURFACE, |(d, n)| key(d, n)))
+            .collect();
+        self.apply_keyed(size, e, &key)
+    }
+
+    /// [`apply`](Self::apply) given each pixel's [`key`] (or [`NO_SURFACE`]).
+    pub(crate) fn apply_keyed(
+        &self,
+        size: [usize; 2],
+        e: &[[f32; 3]],
+        key: &[[f32; 4]],
+    ) -> Vec<[f32; 3]> {
         let [w, h] = size;
         let m = self.size;
         // the window of pixel i: m pixels from i − (m − 1)/2, moved inside the image
@@ -47,14 +70,6 @@ impl DiscontinuityFilter {
             let s = i.saturating_sub((m - 1) / 2).min(n - m);
             (s, s + m)
         };
-        // compact per-pixel keys for the inner loop: distance (NaN: no surface) and normal
-        let key: Vec<[f32; 4]> = surface
-            .par_iter()
-            .map(|p| match p {
-                Some((d, n)) => [*d as f32, n[0] as f32, n[1] as f32, n[2] as f32],
-                None => [f32::NAN; 4],
-            })
-            .collect();
         let (tol, cmin) = (self.depth as f32, self.normal as f32);
         let mut out = e.to_vec();
         out.par_chunks_mut(w.max(1))

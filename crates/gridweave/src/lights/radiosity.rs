@@ -142,14 +142,17 @@ pub fn radiosity_watched(scene: &Scene, o: &RadiosityOptions, watch: &Watch) -> 
     }
     watch.check()?;
     let mut e = vec![[0.0f32; 3]; w * h];
+    // one subset's points and sums at a time, in buffers kept from subset to subset
+    let mut pts: Vec<([f64; 3], [f64; 3])> = Vec::new();
+    let mut sum: Vec<[f64; 3]> = Vec::new();
     for (s, idx) in pixels.iter().enumerate() {
         let range = plan.subsets[s].clone();
         let scale = plan.scale(s);
-        let pts: Vec<([f64; 3], [f64; 3])> = idx
-            .par_iter()
+        idx.par_iter()
             .map(|&k| plan.points[k as usize].map_or(([0.0; 3], [0.0; 3]), |sp| (sp.p, sp.n)))
-            .collect();
-        let mut sum = vec![[0.0f64; 3]; pts.len()];
+            .collect_into_vec(&mut pts);
+        sum.clear();
+        sum.resize(pts.len(), [0.0; 3]);
         for chunk in plan.vpls[range].chunks(CHUNK) {
             let maps: Vec<ShadowMap> = chunk
                 .par_iter()

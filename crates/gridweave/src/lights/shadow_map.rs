@@ -12,6 +12,7 @@
 use super::geometry::WorldTriangle;
 use super::scan::{self, Lattice};
 use crate::raster::{clip_plane, cross, dot, normalize, snap, ScreenTriangle, Setup};
+use std::borrow::Cow;
 
 /// Bias in texels: a receiver counts as lit while it lies at most this many times (one
 /// texel's footprint + the change of its own plane's depth over one texel) behind the
@@ -56,40 +57,34 @@ impl Face {
             self.x0 + self.w as f64 / self.sx + margin,
             self.y0 + self.h as f64 / self.sy + margin,
         );
-        let mut setups = Vec::new();
+        let mut setups = Vec::with_capacity(tris.len());
+        let mut proj: Vec<[f32; 3]> = Vec::new();
         for t in tris {
-            let cs: Vec<[f64; 3]> =
-                t.v.iter()
-                    .map(|p| {
-                        let v = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
-                        [dot(v, self.r), dot(v, self.d), dot(v, self.f)]
-                    })
-                    .collect();
-            let mut poly = clip_plane(&cs, |v| v[2] - near);
-            for plane in 0..4 {
-                if poly.len() < 3 {
-                    break;
-                }
-                poly = match plane {
-                    0 => clip_plane(&poly, |v| v[0] - cx0 * v[2]),
-                    1 => clip_plane(&poly, |v| cx1 * v[2] - v[0]),
-                    2 => clip_plane(&poly, |v| v[1] - cy0 * v[2]),
-                    _ => clip_plane(&poly, |v| cy1 * v[2] - v[1]),
-                };
-            }
+            let cs = t.v.map(|p| {
+                let v = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
+                [dot(v, self.r), dot(v, self.d), dot(v, self.f)]
+            });
+            let poly = clip_planes(
+                &cs,
+                &[
+                    &|v| v[2] - near,
+                    &|v| v[0] - cx0 * v[2],
+                    &|v| cx1 * v[2] - v[0],
+                    &|v| v[1] - cy0 * v[2],
+                    &|v| cy1 * v[2] - v[1],
+                ],
+            );
             if poly.len() < 3 {
                 continue;
             }
-            let proj: Vec<[f32; 3]> = poly
-                .iter()
-                .map(|v| {
-                    [
-                        ((v[0] / v[2] - self.x0) * self.sx) as f32,
-                        ((v[1] / v[2] - self.y0) * self.sy) as f32,
-                        (-1.0 / v[2]) as f32,
-                    ]
-                })
-                .collect();
+            proj.clear();
+            proj.extend(poly.iter().map(|v| {
+                [
+                    ((v[0] / v[2] - self.x0) * self.sx) as f32,
+                    ((v[1] / v[2] - self.y0) * self.sy) as f32,
+                    (-1.0 / v[2]) as f32,
+                ]
+            }));
             for i in 1..proj.len() - 1 {
                 let st = ScreenTriangle {
                     p: [proj[0], proj[i], proj[i + 1]],
@@ -161,6 +156,30 @@ pub fn tangents(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     (t1, t2)
 }
 
+/// A plane of [`clip_planes`]: the kept side is where it is ≥ 0.
+type Plane<'a> = &'a dyn Fn(&[f64; 3]) -> f64;
+
+/// [`clip_plane`] of convex polygon `poly` by each of `planes` in turn, stopping once fewer
+/// than 3 vertices are left (after the first plane). A plane that keeps every vertex leaves
+/// the polygon as it is and one that keeps none empties it, as `clip_plane` would, without
+/// building a new polygon: most triangles lie wholly inside or outside a frustum's planes.
+fn clip_planes<'p>(poly: &'p [[f64; 3]], planes: &[Plane]) -> Cow<'p, [[f64; 3]]> {
+    let mut cur = Cow::Borrowed(poly);
+    for (k, f) in planes.iter().enumerate() {
+        if k > 0 && cur.len() < 3 {
+            break;
+        }
+        let kept = cur.iter().filter(|v| f(v) >= 0.0).count();
+        if kept == 0 {
+            return Cow::Borrowed(&[]);
+        }
+        if kept < cur.len() {
+            cur = Cow::Owned(clip_plane(&cur, f));
+        }
+    }
+    cur
+}
+
 /// The tangent window (x0, x1, y0, y1) of the parts of `receivers` in front of the light at
 /// `origin` with axes (r, d, f), farther than `near` and within [`MAX_TAN`] of the axis;
 /// `None` when no receiver is there.
@@ -176,27 +195,24 @@ fn window(
         f64::INFINITY,
         f64::NEG_INFINITY,
     ];
+    let mut cs = Vec::new();
     for poly in receivers {
-        let cs: Vec<[f64; 3]> = poly
-            .iter()
-            .map(|p| {
-                let v = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
-                [dot(v, r), dot(v, d), dot(v, f)]
-            })
-            .collect();
-        let mut poly = clip_plane(&cs, |v| v[2] - near);
-        for plane in 0..4 {
-            if poly.len() < 3 {
-                break;
-            }
-            poly = match plane {
-                0 => clip_plane(&poly, |v| MAX_TAN * v[2] - v[0]),
-                1 => clip_plane(&poly, |v| MAX_TAN * v[2] + v[0]),
-                2 => clip_plane(&poly, |v| MAX_TAN * v[2] - v[1]),
-                _ => clip_plane(&poly, |v| MAX_TAN * v[2] + v[1]),
-            };
-        }
-        for v in &poly {
+        cs.clear();
+        cs.extend(poly.iter().map(|p| {
+            let v = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
+            [dot(v, r), dot(v, d), dot(v, f)]
+        }));
+        let poly = clip_planes(
+            &cs,
+            &[
+                &|v| v[2] - near,
+                &|v| MAX_TAN * v[2] - v[0],
+                &|v| MAX_TAN * v[2] + v[0],
+                &|v| MAX_TAN * v[2] - v[1],
+                &|v| MAX_TAN * v[2] + v[1],
+            ],
+        );
+        for v in poly.iter() {
             let (x, y) = (v[0] / v[2], v[1] / v[2]);
             b = [b[0].min(x), b[1].max(x), b[2].min(y), b[3].max(y)];
         }
@@ -383,5 +399,59 @@ impl ShadowMap {
         let slope = z * z * texel * (nr * nr + nd * nd).sqrt() / (len * cos);
         let bias = BIAS_TEXELS * (z * texel + slope) + 1e-6 * z;
         Some(z <= stored + bias)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Stream;
+
+    /// The frustum clip, plane by plane with `clip_plane` as it always was done.
+    fn reference(poly: &[[f64; 3]], planes: &[Plane]) -> Vec<[f64; 3]> {
+        let mut p = clip_plane(poly, planes[0]);
+        for f in &planes[1..] {
+            if p.len() < 3 {
+                break;
+            }
+            p = clip_plane(&p, f);
+        }
+        p
+    }
+
+    #[test]
+    fn clip_planes_is_clip_plane_plane_by_plane() {
+        let mut r = Stream::new(7, 0xc11b);
+        let (near, t) = (0.05, 0.7);
+        let planes: [Plane; 5] = [
+            &|v| v[2] - near,
+            &|v| v[0] + t * v[2],
+            &|v| t * v[2] - v[0],
+            &|v| v[1] + t * v[2],
+            &|v| t * v[2] - v[1],
+        ];
+        let (mut whole, mut cut, mut gone) = (0, 0, 0);
+        for _ in 0..3000 {
+            let n = 3 + r.below(3);
+            let c = [0; 3].map(|_| 4.0 * r.next_f64() - 2.0);
+            let s = [0.01, 0.3, 3.0][r.below(3)];
+            let poly: Vec<[f64; 3]> = (0..n)
+                .map(|_| [0, 1, 2].map(|k| c[k] + s * (r.next_f64() - 0.5)))
+                .collect();
+            let got = clip_planes(&poly, &planes);
+            let want = reference(&poly, &planes);
+            let bits = |p: &[[f64; 3]]| p.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want));
+            match got {
+                Cow::Borrowed([]) => gone += 1,
+                Cow::Borrowed(_) => whole += 1,
+                Cow::Owned(_) => cut += 1,
+            }
+        }
+        // all three answers occur
+        assert!(
+            whole > 100 && cut > 100 && gone > 100,
+            "{whole} {cut} {gone}"
+        );
     }
 }
