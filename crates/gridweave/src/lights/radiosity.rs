@@ -135,9 +135,16 @@ pub fn radiosity_watched(scene: &Scene, o: &RadiosityOptions, watch: &Watch) -> 
     // each subset's shaded pixels, gathered into one contiguous list (the pixel classes it
     // shades, de-interleaved), so that a VPL's lookups run over neighbouring points
     let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); plan.subsets.len()];
-    for (k, p) in plan.points.iter().enumerate() {
-        if p.is_some() {
-            pixels[plan.subset_of(k % w, k / w)].push(k as u32);
+    let m = plan.tile;
+    for (j, row) in plan.points.chunks(w).enumerate() {
+        // the subsets of this row's m column classes, then the row m pixels at a time
+        let of: Vec<usize> = (0..m).map(|c| plan.subset_of(c, j)).collect();
+        for (b, block) in row.chunks(m).enumerate() {
+            for (c, p) in block.iter().enumerate() {
+                if p.is_some() {
+                    pixels[of[c]].push((j * w + b * m + c) as u32);
+                }
+            }
         }
     }
     watch.check()?;
