@@ -194,6 +194,7 @@ mod tests {
     fn narrow_boxes_fill_the_samples_of_the_row_spans() {
         for (seed, (w, h, ox, sx)) in [
             (32, 16, 0.5, 1.0),
+            (5, 3, 0.5, 1.0),
             (256, 256, 0.5, 1.0),
             (37, 23, 1.3, 4.0),
             (128, 9, 0.25, 2.0),
