@@ -135,21 +135,31 @@ pub fn radiosity_watched(scene: &Scene, o: &RadiosityOptions, watch: &Watch) -> 
     // each subset's shaded pixels, gathered into one contiguous list (the pixel classes it
     // shades, de-interleaved), so that a VPL's lookups run over neighbouring points
     let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); plan.subsets.len()];
-    for (k, p) in plan.points.iter().enumerate() {
-        if p.is_some() {
-            pixels[plan.subset_of(k % w, k / w)].push(k as u32);
+    let m = plan.tile;
+    for (j, row) in plan.points.chunks(w).enumerate() {
+        // the subsets of this row's m column classes, then the row m pixels at a time
+        let of: Vec<usize> = (0..m).map(|c| plan.subset_of(c, j)).collect();
+        for (b, block) in row.chunks(m).enumerate() {
+            for (c, p) in block.iter().enumerate() {
+                if p.is_some() {
+                    pixels[of[c]].push((j * w + b * m + c) as u32);
+                }
+            }
         }
     }
     watch.check()?;
     let mut e = vec![[0.0f32; 3]; w * h];
+    // one subset's points and sums at a time, in buffers kept from subset to subset
+    let mut pts: Vec<([f64; 3], [f64; 3])> = Vec::new();
+    let mut sum: Vec<[f64; 3]> = Vec::new();
     for (s, idx) in pixels.iter().enumerate() {
         let range = plan.subsets[s].clone();
         let scale = plan.scale(s);
-        let pts: Vec<([f64; 3], [f64; 3])> = idx
-            .par_iter()
+        idx.par_iter()
             .map(|&k| plan.points[k as usize].map_or(([0.0; 3], [0.0; 3]), |sp| (sp.p, sp.n)))
-            .collect();
-        let mut sum = vec![[0.0f64; 3]; pts.len()];
+            .collect_into_vec(&mut pts);
+        sum.clear();
+        sum.resize(pts.len(), [0.0; 3]);
         for chunk in plan.vpls[range].chunks(CHUNK) {
             let maps: Vec<ShadowMap> = chunk
                 .par_iter()
