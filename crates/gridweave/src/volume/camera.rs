@@ -1,6 +1,6 @@
 //! Cameras viewing the volume from any direction: orthographic and perspective.
 use crate::error::{invalid, Result};
-use crate::vec3::{cross, norm};
+use crate::vec3::{cross, dot, norm};
 use std::str::FromStr;
 
 /// How the image plane maps to rays.
@@ -204,6 +204,29 @@ impl Camera {
                 (scaled(self.forward, -self.distance).map(|o| [o; L]), dir)
             }
         }
+    }
+
+    /// Where the ray through world point `w` leaves the image: its (x, y) in pixels, the
+    /// inverse of [`ray`](Self::ray) (up to rounding); `None` for a point that is not in
+    /// front of a perspective eye.
+    pub fn project(&self, w: [f64; 3]) -> Option<[f64; 2]> {
+        let (sx, sy) = match self.projection {
+            Projection::Orthographic => (dot(w, self.right), dot(w, self.down)),
+            Projection::Perspective { .. } => {
+                // from the eye, at −distance along the view axis
+                let v = [0, 1, 2].map(|a| w[a] + self.distance * self.forward[a]);
+                let depth = dot(v, self.forward);
+                if depth.is_nan() || depth <= 0.0 {
+                    return None;
+                }
+                (dot(v, self.right) / depth, dot(v, self.down) / depth)
+            }
+        };
+        let s = 0.5 * self.size[0].min(self.size[1]) as f64;
+        Some([
+            sx / self.scale * s + 0.5 * self.size[0] as f64,
+            sy / self.scale * s + 0.5 * self.size[1] as f64,
+        ])
     }
 
     /// Depth range [near, far] that covers a box of `half_extent` around the origin.

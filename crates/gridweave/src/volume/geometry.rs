@@ -17,6 +17,30 @@ use rayon::prelude::*;
 /// and 120 as much or more.
 const ONE_CLASS_SPACING: f64 = 6.0;
 
+/// Pixels by which the projected visible box is widened before the rays outside it are taken
+/// as misses: the slab test's rounding is some 10⁻¹² pixels.
+const FOOTPRINT_MARGIN: f64 = 1.0;
+
+/// Rectangles [x0, x1] × [y0, y1] of image positions: all of them, and none.
+const EVERYWHERE: [f64; 4] = [
+    f64::NEG_INFINITY,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::INFINITY,
+];
+const NOWHERE: [f64; 4] = [
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+];
+
+/// Whether image position `p` lies in rectangle `r` (see [`Geometry::footprint`]).
+#[inline(always)]
+pub(super) fn within(r: [f64; 4], p: [f64; 2]) -> bool {
+    p[0] >= r[0] && p[0] <= r[1] && p[1] >= r[2] && p[1] <= r[3]
+}
+
 /// Largest number of planes (or samples per ray).
 pub const MAX_PLANES: usize = 1 << 16;
 
@@ -82,6 +106,9 @@ pub(super) struct Geometry<'a> {
     pub(super) planes: usize,
     /// Index-space box of the blocks that can be visible: samples outside are transparent.
     pub(super) clip: Option<([f64; 3], [f64; 3])>,
+    /// Whether [`render_classes`](Self::render_classes) leaves out the rays outside the
+    /// [`footprint`](Self::footprint) (tests turn it off to compare).
+    pub(super) cull: bool,
 }
 
 /// The rays of a packet's lanes in voxel-index space: index(z) = a + z·b; a ray enters the
@@ -112,6 +139,7 @@ impl<'a> Geometry<'a> {
             delta: (far - near) / planes as f64,
             planes,
             clip: Some(([0.0; 3], vol.dims().map(|n| (n - 1) as f64))),
+            cull: true,
         })
     }
 
@@ -197,6 +225,35 @@ impl<'a> Geometry<'a> {
         Some((rays, offs))
     }
 
+    /// The pixel positions whose rays can meet the visible blocks: [x0, x1] × [y0, y1]. A ray
+    /// through a position outside misses the box of the visible blocks (its corners
+    /// projected, the rectangle widened by [`FOOTPRINT_MARGIN`] pixels, far more than the
+    /// rounding of the slab test), so its pixel is black ([`packet`](Self::packet)'s answer)
+    /// without setting the ray up. Empty (x0 > x1) when no block is visible; everything when
+    /// a corner is not in front of the eye.
+    pub(super) fn footprint(&self) -> [f64; 4] {
+        let Some((lo, hi)) = self.clip else {
+            return NOWHERE;
+        };
+        let (s, n) = (self.vol.spacing(), self.vol.dims());
+        let mut r = NOWHERE;
+        for corner in 0..8 {
+            // the corner in world units (the inverse of the volume's `to_index`)
+            let w = [0, 1, 2].map(|a| {
+                let u = if corner >> a & 1 == 0 { lo[a] } else { hi[a] };
+                (u - 0.5 * (n[a] - 1) as f64) * s[a]
+            });
+            match self.camera.project(w) {
+                Some([x, y]) if x.is_finite() && y.is_finite() => {
+                    r = [r[0].min(x), r[1].max(x), r[2].min(y), r[3].max(y)];
+                }
+                _ => return EVERYWHERE,
+            }
+        }
+        let m = FOOTPRINT_MARGIN;
+        [r[0] - m, r[1] + m, r[2] - m, r[3] + m]
+    }
+
     /// Renders every pixel class (each with its own depth offset) straight into its pixels of
     /// the full image, bands of m image rows (one tile row; two where the planes lie far
     /// apart) in parallel: the same samples as rendering each class into its own
@@ -224,11 +281,27 @@ impl<'a> Geometry<'a> {
         let one = m > 1 && self.delta / self.vol.min_spacing() > ONE_CLASS_SPACING;
         let th = if one { 2 } else { 1 };
         let tw = LANES / th;
-        let mut out = vec![0.0f32; w * h * 4];
+        let foot = if self.cull {
+            self.footprint()
+        } else {
+            EVERYWHERE
+        };
+        // positions whose rays surely miss the visible blocks: black, as `packet` renders them
+        let miss = |p: [f64; 2]| !within(foot, p);
+        // the image is made zero band by band, in parallel and in cache, right before the
+        // band is rendered (a zeroed allocation is one serial pass over all of it)
+        let n_out = w * h * 4;
+        let mut out: Vec<f32> = Vec::with_capacity(n_out);
         watch.add_work(h as u64);
-        out.par_chunks_mut(w * 4 * m * th)
+        out.spare_capacity_mut()[..n_out]
+            .par_chunks_mut(w * 4 * m * th)
             .enumerate()
             .try_for_each(|(b, band)| {
+                band.fill(std::mem::MaybeUninit::new(0.0));
+                // SAFETY: every element of `band` was just initialised, and MaybeUninit<f32>
+                // has the layout of f32.
+                let band =
+                    unsafe { &mut *(band as *mut [std::mem::MaybeUninit<f32>] as *mut [f32]) };
                 watch.check()?;
                 let rows = band.len() / (w * 4);
                 let mut pos = [[0.0f64; 2]; LANES];
@@ -261,7 +334,11 @@ impl<'a> Geometry<'a> {
                                     if x >= w || r >= rows {
                                         continue;
                                     }
-                                    pos[n] = grids[k].position(x / m, b * th + tb);
+                                    let q = grids[k].position(x / m, b * th + tb);
+                                    if miss(q) {
+                                        continue;
+                                    }
+                                    pos[n] = q;
                                     offs[n] = offsets[k];
                                     px[n] = r * w + x;
                                     n += 1;
@@ -276,7 +353,11 @@ impl<'a> Geometry<'a> {
                     for j in 0..rows {
                         for x in x0..(x0 + cw).min(w) {
                             let k = j * m + x % m;
-                            pos[n] = grids[k].position(x / m, b);
+                            let q = grids[k].position(x / m, b);
+                            if miss(q) {
+                                continue;
+                            }
+                            pos[n] = q;
                             offs[n] = offsets[k];
                             px[n] = j * w + x;
                             n += 1;
@@ -289,6 +370,9 @@ impl<'a> Geometry<'a> {
                 }
                 watch.advance(rows as u64)
             })?;
+        // SAFETY: every band of the first n_out elements was initialised above (the loop
+        // returned without error, so it ran on all of them), within the capacity.
+        unsafe { out.set_len(n_out) };
         Ok(out)
     }
 

@@ -581,3 +581,116 @@ fn a_packet_lane_equals_its_ray_rendered_alone() {
         assert!(same, "{name}");
     }
 }
+
+/// Leaving out the rays outside the footprint of the visible blocks changes no pixel: every
+/// renderer, projection and tile gives the image it gives with every ray set up, on a
+/// volume whose visible blocks are a small part of the box and on one with none visible;
+/// and the footprint does leave rays out.
+#[test]
+fn rays_outside_the_footprint_are_black_as_set_up() {
+    let vol = phantom(40).unwrap();
+    let v = vol.view();
+    let size = [45, 38];
+    let tfs = [
+        TransferFunction::preset("phantom").unwrap(),
+        // only the brightest features: a few blocks near the centre
+        TransferFunction::new(vec![
+            [0.0, 1.0, 1.0, 1.0, 0.0],
+            [0.45, 1.0, 0.8, 0.3, 0.0],
+            [0.6, 1.0, 0.8, 0.3, 0.3],
+        ])
+        .unwrap(),
+        TransferFunction::constant([1.0, 1.0, 1.0, 0.0]).unwrap(),
+        // every block visible: the rays near the box's edges give colour
+        TransferFunction::constant([1.0, 1.0, 1.0, 0.05]).unwrap(),
+    ];
+    let mut culled = 0usize;
+    for (ti, tf) in tfs.iter().enumerate() {
+        for (view, up) in [
+            ([0.0, -1.0, 0.0], Some([0.0, 0.0, -1.0])),
+            ([0.4, -1.0, 0.3], None),
+            ([-0.7, 0.2, 0.9], None),
+        ] {
+            for projection in [
+                Projection::Orthographic,
+                Projection::Perspective { fov_deg: 35.0 },
+                Projection::Perspective { fov_deg: 120.0 },
+            ] {
+                let cam = Camera::new(view, up, projection, size, v.radius()).unwrap();
+                for (m, planes) in [(1, 30), (2, 41), (3, 4)] {
+                    let offsets = depth_offsets(DepthOffsets::BlueNoise, m, 3).unwrap();
+                    let classes = ClassLayout::new(m, offsets, size).unwrap();
+                    let what = format!("tf {ti} {view:?} {projection:?} tile {m}");
+                    let mut s =
+                        Slicer::new(v, tf, cam.clone(), planes, Compositing::Float).unwrap();
+                    let fast = s.render_classes(&classes).unwrap();
+                    s.geo.cull = false;
+                    assert_eq!(fast, s.render_classes(&classes).unwrap(), "slices {what}");
+                    let mut r =
+                        RayMarcher::new(v, tf, cam.clone(), planes, 0.95, Compositing::Bits8)
+                            .unwrap();
+                    let fast = r.render_classes(&classes).unwrap();
+                    r.geo.cull = false;
+                    assert_eq!(fast, r.render_classes(&classes).unwrap(), "raymarch {what}");
+                    // the positions the footprint leaves out
+                    r.geo.cull = true;
+                    let foot = r.geo.footprint();
+                    culled += classes
+                        .classes()
+                        .flat_map(|(g, ..)| {
+                            (0..g.size[1])
+                                .flat_map(move |b| (0..g.size[0]).map(move |a| g.position(a, b)))
+                        })
+                        .filter(|&p| !geometry::within(foot, p))
+                        .count();
+                    if ti == 2 {
+                        assert!(foot[0] > foot[1], "nothing is visible: {what}");
+                    }
+                }
+            }
+        }
+    }
+    assert!(culled > 0);
+}
+
+/// Every ray that meets the visible blocks passes through the footprint, over a grid of
+/// image positions finer than the pixels and reaching past the image.
+#[test]
+fn the_footprint_holds_every_ray_that_meets_the_visible_blocks() {
+    let vol = phantom(40).unwrap();
+    let v = vol.view();
+    let tf = TransferFunction::new(vec![
+        [0.0, 1.0, 1.0, 1.0, 0.0],
+        [0.45, 1.0, 0.8, 0.3, 0.0],
+        [0.6, 1.0, 0.8, 0.3, 0.3],
+    ])
+    .unwrap();
+    for (view, projection) in [
+        ([0.0, -1.0, 0.0], Projection::Orthographic),
+        ([0.4, -1.0, 0.3], Projection::Orthographic),
+        ([0.4, -1.0, 0.3], Projection::Perspective { fov_deg: 60.0 }),
+    ] {
+        let cam = Camera::new(view, None, projection, [30, 20], v.radius()).unwrap();
+        let s = Slicer::new(v, &tf, cam, 20, Compositing::Float).unwrap();
+        let foot = s.geo.footprint();
+        let (mut hits, mut inside) = (0, 0);
+        for i in -40..=160 {
+            for j in -40..=120 {
+                let p = [i as f64 * 0.25, j as f64 * 0.25];
+                let r = s.geo.index_rays::<1>(&[p]);
+                let within = geometry::within(foot, p);
+                assert!(
+                    r.hit[0] == 0 || within,
+                    "{view:?} {projection:?}: {p:?} hits outside"
+                );
+                hits += usize::from(r.hit[0] != 0);
+                inside += usize::from(within);
+            }
+        }
+        // a footprint of a few pixels' margin around the hits, not the whole image
+        assert!(
+            hits > 0 && inside < 201 * 161 / 2,
+            "{view:?}: {hits} hits, {inside} inside"
+        );
+    }
+}
