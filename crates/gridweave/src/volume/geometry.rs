@@ -288,6 +288,15 @@ impl<'a> Geometry<'a> {
         };
         // positions whose rays surely miss the visible blocks: black, as `packet` renders them
         let miss = |p: [f64; 2]| !within(foot, p);
+        // the image columns and rows that can hold such positions (a pixel's positions lie
+        // within half a pixel of its centre): the others are left as they are, black, unvisited
+        let span = |lo: f64, hi: f64, n: usize| -> (usize, usize) {
+            let a = (lo - 1.0).floor().clamp(0.0, n as f64) as usize;
+            let b = (hi + 1.0).ceil().clamp(0.0, n as f64) as usize;
+            (a, b.max(a))
+        };
+        let (ca, cb) = span(foot[0], foot[1], w);
+        let (ra, rb) = span(foot[2], foot[3], h);
         // the image is made zero band by band, in parallel and in cache, right before the
         // band is rendered (a zeroed allocation is one serial pass over all of it)
         let n_out = w * h * 4;
@@ -304,6 +313,10 @@ impl<'a> Geometry<'a> {
                     unsafe { &mut *(band as *mut [std::mem::MaybeUninit<f32>] as *mut [f32]) };
                 watch.check()?;
                 let rows = band.len() / (w * 4);
+                let first = b * m * th;
+                if first + rows <= ra || first >= rb {
+                    return watch.advance(rows as u64);
+                }
                 let mut pos = [[0.0f64; 2]; LANES];
                 let mut offs = [0.0f64; LANES];
                 let mut px = [0usize; LANES];
@@ -325,7 +338,7 @@ impl<'a> Geometry<'a> {
                 };
                 if one {
                     // the tiles of the band, tw at a time, each class in its own packet
-                    for x0 in (0..w).step_by(tw * m) {
+                    for x0 in (ca - ca % m..cb).step_by(tw * m) {
                         for k in 0..m * m {
                             let (i, j) = (k % m, k / m);
                             for tb in 0..th {
@@ -349,7 +362,7 @@ impl<'a> Geometry<'a> {
                     }
                     return watch.advance(rows as u64);
                 }
-                for x0 in (0..w).step_by(cw) {
+                for x0 in (ca..cb).step_by(cw) {
                     for j in 0..rows {
                         for x in x0..(x0 + cw).min(w) {
                             let k = j * m + x % m;
