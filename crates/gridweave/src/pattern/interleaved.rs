@@ -7,7 +7,8 @@
 //! low-pass, as Heitz, Belcour, Ostromoukhov, Coeurjolly and Iehl (2019) do for their
 //! screen-space tiles: a deterministic local search (replace one pixel's key by a fresh one,
 //! swap the sets of two pixels, or move one point of a pixel within its strata; keep the move
-//! when the energy drops) over a fixed set of test integrands.
+//! when the energy drops) over a fixed set of test integrands. In the plane the search runs
+//! twice and keeps the run with the lower energy on test integrands neither run saw.
 //!
 //! The energy is the measure the images are judged by. Each integrand is a straight edge laid
 //! across the tile through a random point, followed over the (2R + 1)² pixels around it (the
@@ -39,9 +40,12 @@ const RADIUS: i64 = 3;
 /// Radius of the window an edge is followed in, in pixels around its centre pixel.
 const REACH: i64 = 5;
 /// Weight of the squared pixel errors beside the squared low-passed errors, relative to
-/// A(0): as much again lowers both the pixel and the visible error of the test scenes at
-/// 4 spp (against 0.05 or 0.5; 2 favours the star and costs the checkerboard).
-const PIXEL_WEIGHT: f64 = 1.0;
+/// A(0), in the plane and with more dimensions: about as much again lowers both the pixel and
+/// the visible error of the test scenes at 4 spp (against 0.05 or 0.5; 2 favours the star and
+/// costs the checkerboard). With two searches in the plane, 0.7 there is lower than 1 on both
+/// scenes at seeds the choice was not made on; with more dimensions 1 was measured on the
+/// moving, defocused and lit scenes.
+const PIXEL_WEIGHT: [f64; 2] = [0.7, 1.0];
 /// Edges per pixel of the tile.
 const EDGES_PER_PIXEL: usize = 64;
 /// At least this many edges in all, so that few-pixel tiles are not fitted to a few edges,
@@ -96,6 +100,15 @@ const PROJECTION_SIGMA: f32 = 0.8;
 /// outweigh the edges (and delay the watch); there the pixel's own fine strata keep its
 /// samples apart.
 const REPULSION_MAX_SPP: usize = 16;
+/// Searches of a pattern in the plane, each with edges and keys of its own; the one with the
+/// lowest energy on a further set of edges (seen by none of them) is kept. One search in the
+/// plane starts from fresh keys and ends where its few moves a pixel lead it: its outcome
+/// varies from seed to seed, most on small tiles, and the held-out edges pick the search that
+/// generalises. With more dimensions the search starts from one net and varies little.
+const PLANE_SEARCHES: u64 = 2;
+/// Streams of the further searches' seeds and of the held-out edges.
+const RESTART_STREAM: u64 = 0x5e57;
+const HELD_OUT_STREAM: u64 = 0x4e1d;
 /// Patterns kept in the process-wide cache.
 const CACHE_SIZE: usize = 32;
 
@@ -163,7 +176,25 @@ pub(super) fn interleaved_bn(
     if let Some(p) = cache().lock().ok().and_then(|c| c.get(&key).cloned()) {
         return Ok(p.as_ref().clone());
     }
-    let p = Search::new(n, d, seed, cells).run(watch)?;
+    let p = if d == 2 {
+        let held = Search::new(n, d, hash4(seed, HELD_OUT_STREAM, 0, 0), cells);
+        let mut best: Option<(f64, Vec<f64>)> = None;
+        for r in 0..PLANE_SEARCHES {
+            let s = if r == 0 {
+                seed
+            } else {
+                hash4(seed, RESTART_STREAM, r, 0)
+            };
+            let p = Search::new(n, d, s, cells).run(watch)?;
+            let e = held.energy_of_pattern(&p);
+            if best.as_ref().is_none_or(|b| e < b.0) {
+                best = Some((e, p));
+            }
+        }
+        best.map(|b| b.1).unwrap_or_default()
+    } else {
+        Search::new(n, d, seed, cells).run(watch)?
+    };
     if let Ok(mut c) = cache().lock() {
         if c.len() >= CACHE_SIZE {
             c.clear();
@@ -437,13 +468,11 @@ impl Search {
 
     /// The energy of a tile's pattern (row-major, `self.dims` wide) on these edges: its
     /// points binned into the pixels of the tile.
-    #[cfg(test)]
     fn energy_of_pattern(&self, p: &[f64]) -> f64 {
         self.energy(&self.sets_of_pattern(p))
     }
 
     /// The per-class sample sets of a tile's pattern (row-major, `self.dims` wide).
-    #[cfg(test)]
     fn sets_of_pattern(&self, p: &[f64]) -> Vec<Vec<Sample>> {
         let [cx, cy] = self.cells;
         let mut pts: Vec<Vec<Sample>> = vec![Vec::new(); cx * cy];
@@ -470,8 +499,12 @@ impl Search {
             .collect()
     }
 
+    /// The weight of the squared pixel errors, relative to A(0).
+    fn pixel_weight(&self) -> f64 {
+        PIXEL_WEIGHT[usize::from(self.dims > 2)]
+    }
+
     /// The energy of per-class sample sets `pts` on these edges.
-    #[cfg(test)]
     fn energy(&self, pts: &[Vec<Sample>]) -> f64 {
         let err: Vec<f32> = self
             .crossings
@@ -482,7 +515,7 @@ impl Search {
     }
 
     fn energy_of(&self, err: &[f32]) -> f64 {
-        let lambda = PIXEL_WEIGHT * self.acf[2 * RADIUS as usize].powi(2);
+        let lambda = self.pixel_weight() * self.acf[2 * RADIUS as usize].powi(2);
         let mut sum = 0.0;
         for e in 0..self.by_edge.len() - 1 {
             let r = self.by_edge[e]..self.by_edge[e + 1];
@@ -500,7 +533,7 @@ impl Search {
     /// The points, and the energy before and after the search.
     fn search(&self, watch: &Watch) -> Result<(Vec<f64>, f64, f64)> {
         let classes = self.by_class.len() - 1;
-        let lambda = PIXEL_WEIGHT * self.acf[2 * RADIUS as usize].powi(2);
+        let lambda = self.pixel_weight() * self.acf[2 * RADIUS as usize].powi(2);
         let mut full: Vec<Vec<f64>> = match self.net_start() {
             Some(f) => f,
             None => (0..classes)
