@@ -4,6 +4,7 @@
 use super::tf::LutMap;
 use super::{VolumeView, Voxel, VoxelSlice};
 use rayon::prelude::*;
+use std::sync::Mutex;
 
 /// log2 of the block side in voxels.
 const SHIFT: usize = 3;
@@ -16,6 +17,34 @@ const BLOCK: usize = 1 << SHIFT;
 pub struct BlockRanges {
     blocks: [usize; 3],
     range: Vec<(f32, f32)>,
+    /// The occupancy made last from these ranges, with what it was made of.
+    last: LastOccupancy,
+}
+
+/// What an occupancy depends on besides the ranges: the LUT map's bits (low, scale) and which
+/// LUT entries have opacity (one bit each).
+type OccupancyKey = ([u32; 2], Vec<u64>);
+
+/// The last occupancy of some ranges, so that renders of one volume under one transfer
+/// function (and plane count) share it; not part of the ranges' value (clones start empty,
+/// comparisons ignore it).
+#[derive(Default)]
+struct LastOccupancy(Mutex<Option<(OccupancyKey, Occupancy)>>);
+
+impl Clone for LastOccupancy {
+    fn clone(&self) -> Self {
+        LastOccupancy::default()
+    }
+}
+impl PartialEq for LastOccupancy {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+impl std::fmt::Debug for LastOccupancy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("LastOccupancy")
+    }
 }
 
 impl BlockRanges {
@@ -61,7 +90,11 @@ impl BlockRanges {
                     }
                 }
             });
-        BlockRanges { blocks, range }
+        BlockRanges {
+            blocks,
+            range,
+            last: LastOccupancy::default(),
+        }
     }
 
     /// Number of blocks along each axis for a volume of `dims` voxels.
@@ -89,7 +122,11 @@ impl BlockRanges {
                 range.len()
             )));
         }
-        Ok(BlockRanges { blocks, range })
+        Ok(BlockRanges {
+            blocks,
+            range,
+            last: LastOccupancy::default(),
+        })
     }
     /// Whether these ranges were made for a volume of `dims` voxels.
     pub(crate) fn fits(&self, dims: [usize; 3]) -> bool {
@@ -108,13 +145,35 @@ impl BlockRanges {
     }
 
     /// Which blocks can be visible given the opacity of each LUT entry (`alpha[i] > 0`), the
-    /// ranges mapped to LUT indices by `map` (the volume's, as the samples are).
+    /// ranges mapped to LUT indices by `map` (the volume's, as the samples are). The answer
+    /// is kept with the map and the entries with opacity, and given again while both are the
+    /// same.
     pub(crate) fn occupancy(&self, map: LutMap, alpha: impl Fn(usize) -> f32) -> Occupancy {
+        let n = super::tf::LUT_SIZE;
+        let mut bits = vec![0u64; n.div_ceil(64)];
+        for i in 0..n {
+            bits[i / 64] |= u64::from(alpha(i) > 0.0) << (i % 64);
+        }
+        let key = ([map.low.to_bits(), map.scale.to_bits()], bits);
+        // a poisoned lock (a panic elsewhere while it was held) still holds a whole entry
+        let mut last = self.last.0.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((k, occ)) = last.as_ref() {
+            if *k == key {
+                return occ.clone();
+            }
+        }
+        let occ = self.occupancy_of(map, |i| key.1[i / 64] >> (i % 64) & 1 != 0);
+        *last = Some((key, occ.clone()));
+        occ
+    }
+
+    /// [`occupancy`](Self::occupancy), computed from whether each LUT entry has opacity.
+    pub(crate) fn occupancy_of(&self, map: LutMap, opaque: impl Fn(usize) -> bool) -> Occupancy {
         // prefix count of LUT entries with non-zero opacity
         let n = super::tf::LUT_SIZE;
         let mut prefix = vec![0u32; n + 1];
         for i in 0..n {
-            prefix[i + 1] = prefix[i] + u32::from(alpha(i) > 0.0);
+            prefix[i + 1] = prefix[i] + u32::from(opaque(i));
         }
         let visible = self
             .range
@@ -199,11 +258,20 @@ impl Occupancy {
         let [bx, by, _] = self.blocks;
         let mut lo = [usize::MAX; 3];
         let mut hi = [0usize; 3];
-        for (i, _) in self.visible.iter().enumerate().filter(|(_, v)| **v != 0) {
-            let b = [i % bx, (i / bx) % by, i / (bx * by)];
-            for a in 0..3 {
-                lo[a] = lo[a].min(b[a] * BLOCK);
-                hi[a] = hi[a].max(((b[a] + 1) * BLOCK).min(dims[a] - 1));
+        // the block coordinates walked row by row (x fastest, as the blocks are stored)
+        for (r, row) in self.visible.chunks_exact(bx).enumerate() {
+            let (Some(first), Some(last)) = (
+                row.iter().position(|v| *v != 0),
+                row.iter().rposition(|v| *v != 0),
+            ) else {
+                continue;
+            };
+            for (a, (b0, b1)) in [(first, last), (r % by, r % by), (r / by, r / by)]
+                .into_iter()
+                .enumerate()
+            {
+                lo[a] = lo[a].min(b0 * BLOCK);
+                hi[a] = hi[a].max(((b1 + 1) * BLOCK).min(dims[a] - 1));
             }
         }
         (lo[0] != usize::MAX).then(|| (lo.map(|v| v as f64), hi.map(|v| v as f64)))

@@ -775,3 +775,105 @@ fn the_footprint_holds_every_ray_that_meets_the_visible_blocks() {
         );
     }
 }
+
+/// The lookup tables kept across renders are those of their control points and ratio, bit
+/// for bit: asked in an order that reuses, misses and evicts entries (points that differ in
+/// one value or only in the sign of a zero, ratios that differ in the last bit), every
+/// table equals the one computed afresh.
+#[test]
+fn kept_lookup_tables_are_those_of_their_inputs() {
+    let a = TransferFunction::preset("ct-skin-bone").unwrap();
+    let b =
+        TransferFunction::new(vec![[0.0, 0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 0.5, 0.25, 0.5]]).unwrap();
+    let b_signed =
+        TransferFunction::new(vec![[0.0, -0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 0.5, 0.25, 0.5]])
+            .unwrap();
+    let mut c_points = a.points().to_vec();
+    c_points[3][4] = 0.005;
+    let c = TransferFunction::new(c_points).unwrap();
+    let r = 4.25f64;
+    let ratios = [r, f64::from_bits(r.to_bits() + 1), 1.0, 0.5, 3.0];
+    let tfs = [&a, &b, &b_signed, &c];
+    assert_ne!(
+        b_signed.lut_of(1.0)[0][0].to_bits(),
+        b.lut_of(1.0)[0][0].to_bits()
+    );
+    let bits = |l: &[[f32; 4]]| l.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+    for round in 0..3 {
+        for (i, tf) in tfs.iter().enumerate() {
+            for (j, &ratio) in ratios.iter().enumerate() {
+                // more keys than are kept: later rounds find some and miss others
+                if (i + j + round) % 2 == 0 {
+                    assert_eq!(
+                        bits(&tf.lut(ratio)),
+                        bits(&tf.lut_of(ratio)),
+                        "tf {i} ratio {j}"
+                    );
+                }
+            }
+            assert_eq!(
+                bits(&tf.extinction_lut()),
+                bits(&tf.extinction_lut_of()),
+                "tf {i}"
+            );
+        }
+    }
+}
+
+/// The occupancy kept with a volume's block ranges is that of the map and the opacities it
+/// is asked for: alternating windows and transfer functions, every answer equals the one
+/// computed afresh; renders that share ranges over windows and transfer functions equal
+/// renders with ranges of their own.
+#[test]
+fn kept_occupancies_are_those_of_their_window_and_opacities() {
+    let p = phantom(57).unwrap();
+    let VoxelSlice::F32(d) = p.voxels() else {
+        unreachable!()
+    };
+    let voxels: Vec<u16> = d.iter().map(|v| (v * 3000.0).round() as u16).collect();
+    let windows = [[0.0, 3000.0], [0.0, 1500.0], [200.0, 3000.0]];
+    let vols: Vec<Volume> = windows
+        .iter()
+        .map(|&w| Volume::from_voxels(p.dims(), [1.0; 3], Voxels::U16(voxels.clone()), w).unwrap())
+        .collect();
+    let shared = BlockRanges::new(&vols[0].view());
+    let tfs = [
+        TransferFunction::preset("phantom").unwrap(),
+        // the brightest values only: few blocks, and fewer or more under the other windows
+        TransferFunction::new(vec![
+            [0.0, 1.0, 1.0, 1.0, 0.0],
+            [0.55, 1.0, 0.8, 0.3, 0.0],
+            [0.7, 1.0, 0.8, 0.3, 0.3],
+        ])
+        .unwrap(),
+    ];
+    let mut seen = Vec::new();
+    for round in 0..2 {
+        for (wi, vol) in vols.iter().enumerate() {
+            for (ti, tf) in tfs.iter().enumerate() {
+                let v = vol.view();
+                let lut = tf.lut_of(0.5 + round as f64);
+                let got = shared.occupancy(v.lut_map(), |i| lut[i][3]);
+                let want = shared.occupancy_of(v.lut_map(), |i| lut[i][3] > 0.0);
+                assert_eq!(got.parts(), want.parts(), "window {wi} tf {ti}");
+                seen.push(want.parts().1.to_vec());
+                for method in [RenderMethod::Slices, RenderMethod::RayMarch] {
+                    let o = RenderOptions {
+                        view: [0.4, -1.0, 0.3],
+                        ..opts(method, 20, 20)
+                    };
+                    let own = BlockRanges::new(&v);
+                    assert_eq!(
+                        render_with(v, &shared, tf, &o).unwrap(),
+                        render_with(v, &own, tf, &o).unwrap(),
+                        "window {wi} tf {ti} {method:?}"
+                    );
+                }
+            }
+        }
+    }
+    // the windows and transfer functions do give different occupancies
+    seen.sort();
+    seen.dedup();
+    assert!(seen.len() >= 3, "{} occupancies", seen.len());
+}

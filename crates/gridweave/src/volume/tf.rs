@@ -1,6 +1,7 @@
 //! Transfer functions: piecewise-linear RGBA over the normalised value, with opacity
 //! correction for the sample spacing.
 use crate::error::{invalid, Result};
+use std::sync::Mutex;
 
 /// Entries of a transfer function's lookup table over [0, 1].
 pub const LUT_SIZE: usize = 4096;
@@ -131,8 +132,15 @@ impl TransferFunction {
     }
 
     /// Lookup table of premultiplied (r·α′, g·α′, b·α′, α′) for samples `ratio` reference
-    /// distances apart (α′ = 1 − (1 − α)^ratio).
+    /// distances apart (α′ = 1 − (1 − α)^ratio). The last few tables made are kept (one
+    /// `powf` per entry is most of a small render's set-up): a table is reused only for the
+    /// same control points and ratio, bit for bit.
     pub fn lut(&self, ratio: f64) -> Vec<[f32; 4]> {
+        recalled(self, Some(ratio), || self.lut_of(ratio))
+    }
+
+    /// [`lut`](Self::lut), computed.
+    pub(crate) fn lut_of(&self, ratio: f64) -> Vec<[f32; 4]> {
         (0..LUT_SIZE)
             .map(|i| {
                 let c = self.eval(i as f32 / (LUT_SIZE - 1) as f32);
@@ -144,8 +152,13 @@ impl TransferFunction {
     }
 
     /// Lookup table of (r, g, b, σ) with σ = −ln(1 − α) the extinction per reference distance,
-    /// for rays whose sample distance varies (perspective slicing).
+    /// for rays whose sample distance varies (perspective slicing); kept as [`lut`](Self::lut)'s.
     pub fn extinction_lut(&self) -> Vec<[f32; 4]> {
+        recalled(self, None, || self.extinction_lut_of())
+    }
+
+    /// [`extinction_lut`](Self::extinction_lut), computed.
+    pub(crate) fn extinction_lut_of(&self) -> Vec<[f32; 4]> {
         (0..LUT_SIZE)
             .map(|i| {
                 let c = self.eval(i as f32 / (LUT_SIZE - 1) as f32);
@@ -158,6 +171,46 @@ impl TransferFunction {
             })
             .collect()
     }
+}
+
+/// Lookup tables kept across renders: the most recent first.
+const KEPT_LUTS: usize = 8;
+
+/// What a kept table was made of: the control points' bits and the ratio's (`None`: the
+/// extinction table).
+type LutKey = (Vec<[u32; 5]>, Option<u64>);
+
+type KeptLuts = Vec<(LutKey, Vec<[f32; 4]>)>;
+
+static LUTS: Mutex<KeptLuts> = Mutex::new(Vec::new());
+
+/// The table of `tf` and `ratio` from the kept ones, or made by `make` and kept. Keys compare
+/// bits (0.0 and −0.0 differ, as the tables they give do).
+fn recalled(
+    tf: &TransferFunction,
+    ratio: Option<f64>,
+    make: impl FnOnce() -> Vec<[f32; 4]>,
+) -> Vec<[f32; 4]> {
+    let key: LutKey = (
+        tf.points.iter().map(|p| p.map(f32::to_bits)).collect(),
+        ratio.map(f64::to_bits),
+    );
+    // a poisoned lock (a panic elsewhere while it was held) still holds whole entries
+    let mut kept = LUTS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(i) = kept.iter().position(|(k, _)| *k == key) {
+        let e = kept.remove(i);
+        let lut = e.1.clone();
+        kept.insert(0, e);
+        return lut;
+    }
+    drop(kept);
+    let lut = make();
+    let mut kept = LUTS.lock().unwrap_or_else(|e| e.into_inner());
+    // another render may have made the same table meanwhile: keep one copy
+    kept.retain(|(k, _)| *k != key);
+    kept.insert(0, (key, lut.clone()));
+    kept.truncate(KEPT_LUTS);
+    lut
 }
 
 /// The affine map from an interpolated stored value to its position in a lookup table:
