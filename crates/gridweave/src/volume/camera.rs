@@ -182,9 +182,16 @@ impl Camera {
         let (cx, cy) = (0.5 * self.size[0] as f64, 0.5 * self.size[1] as f64);
         let mut sx = [0.0; L];
         let mut sy = [0.0; L];
-        for l in 0..L {
-            sx[l] = (x[l] - cx) / s * self.scale;
-            sy[l] = (y[l] - cy) / s * self.scale;
+        if let Some(r) = super::geometry::exact_recip(s) {
+            for l in 0..L {
+                sx[l] = (x[l] - cx) * r * self.scale;
+                sy[l] = (y[l] - cy) * r * self.scale;
+            }
+        } else {
+            for l in 0..L {
+                sx[l] = (x[l] - cx) / s * self.scale;
+                sy[l] = (y[l] - cy) / s * self.scale;
+            }
         }
         let mut offs = [[0.0; L]; 3];
         for (a, o) in offs.iter_mut().enumerate() {

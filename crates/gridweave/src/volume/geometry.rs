@@ -56,12 +56,15 @@ pub(super) fn check_planes(planes: usize) -> Result<()> {
 
 /// Depth intervals where the rays a + z·b of `L` lanes are inside the box [lo, hi], and the
 /// lanes whose ray meets it (mask); lane-innermost, so the divisions compile to vector ones
-/// (IEEE division is exactly rounded: the bits of one ray alone).
+/// (IEEE division is exactly rounded: the bits of one ray alone). `inv[ax]`: the
+/// [`exact_recip`] of b's component on axis `ax` when every lane has the same one
+/// (orthographic rays), multiplied instead of dividing.
 #[inline(always)]
 #[allow(clippy::type_complexity)]
 fn slabs<const L: usize>(
     a: &[[f64; L]; 3],
     b: &[[f64; L]; 3],
+    inv: [Option<f64>; 3],
     lo: [f64; 3],
     hi: [f64; 3],
 ) -> ([f64; L], [f64; L], [u32; L]) {
@@ -80,9 +83,20 @@ fn slabs<const L: usize>(
         if flat.iter().all(|&f| f != 0) {
             continue;
         }
+        let mut t = ([0.0; L], [0.0; L]);
+        if let Some(r) = inv[ax] {
+            for l in 0..L {
+                t.0[l] = (lo[ax] - a[ax][l]) * r;
+                t.1[l] = (hi[ax] - a[ax][l]) * r;
+            }
+        } else {
+            for l in 0..L {
+                let (a, b) = (a[ax][l], b[ax][l]);
+                (t.0[l], t.1[l]) = ((lo[ax] - a) / b, (hi[ax] - a) / b);
+            }
+        }
         for l in 0..L {
-            let (a, b) = (a[ax][l], b[ax][l]);
-            let (t0, t1) = ((lo[ax] - a) / b, (hi[ax] - a) / b);
+            let (t0, t1) = (t.0[l], t.1[l]);
             let (n0, n1) = (z0[l].max(t0.min(t1)), z1[l].min(t0.max(t1)));
             z0[l] = if flat[l] != 0 { z0[l] } else { n0 };
             z1[l] = if flat[l] != 0 { z1[l] } else { n1 };
@@ -93,6 +107,17 @@ fn slabs<const L: usize>(
         hit[l] = !out[l] & mask(z0[l] <= z1[l]);
     }
     (z0, z1, hit)
+}
+
+/// 1/d where multiplying by it gives the bits of dividing by d: d a power of two (x/d and
+/// x·(1/d) are then the same real number, rounded once). Divisions are the slowest part of
+/// setting up a ray; unit (or power-of-two) voxel spacings, views along an axis and
+/// power-of-two image sizes turn most of them into multiplications.
+#[inline]
+pub(super) fn exact_recip(d: f64) -> Option<f64> {
+    let (bits, exp) = (d.to_bits(), (d.to_bits() >> 52) & 0x7ff);
+    // no mantissa bits, and neither zero, subnormal, infinite nor NaN
+    (bits & ((1u64 << 52) - 1) == 0 && exp != 0 && exp != 0x7ff).then(|| 1.0 / d)
 }
 
 /// Ray geometry shared by both renderers: the camera, the depth range of the planes and the
@@ -163,14 +188,22 @@ impl<'a> Geometry<'a> {
         for i in 0..3 {
             // the volume's `to_index`, lane by lane
             let half = 0.5 * hi[i];
-            for l in 0..L {
-                a[i][l] = origin[i][l] / s[i] + half;
+            if let Some(r) = exact_recip(s[i]) {
+                for l in 0..L {
+                    a[i][l] = origin[i][l] * r + half;
+                }
+            } else {
+                for l in 0..L {
+                    a[i][l] = origin[i][l] / s[i] + half;
+                }
             }
         }
+        let mut inv = [None; 3];
         if self.camera.projection() == Projection::Orthographic {
             // one direction for every ray
             let d = self.camera.forward();
             b = [0, 1, 2].map(|i| [d[i] / s[i]; L]);
+            inv = [0, 1, 2].map(|i| exact_recip(b[i][0]));
             len = [norm(d); L];
         } else {
             for i in 0..3 {
@@ -182,10 +215,10 @@ impl<'a> Geometry<'a> {
                 len[l] = norm([dir[0][l], dir[1][l], dir[2][l]]);
             }
         }
-        let (z0, z1, inside) = slabs(&a, &b, [0.0; 3], hi);
+        let (z0, z1, inside) = slabs(&a, &b, inv, [0.0; 3], hi);
         let (mut c0, mut c1, mut hit) = ([0.0; L], [0.0; L], [0u32; L]);
         if let Some((clo, chi)) = self.clip {
-            let (d0, d1, seen) = slabs(&a, &b, clo, chi);
+            let (d0, d1, seen) = slabs(&a, &b, inv, clo, chi);
             for l in 0..L {
                 c0[l] = d0[l].max(z0[l]);
                 c1[l] = d1[l].min(z1[l]);

@@ -4,7 +4,7 @@
 use super::tf::LutMap;
 use super::{VolumeView, Voxel, VoxelSlice};
 use rayon::prelude::*;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 /// log2 of the block side in voxels.
 const SHIFT: usize = 3;
@@ -198,8 +198,9 @@ impl BlockRanges {
 #[derive(Clone, Debug)]
 pub(crate) struct Occupancy {
     blocks: [usize; 3],
-    /// All ones for a block that can be visible, zero otherwise: a lane mask as it is.
-    visible: Vec<u32>,
+    /// All ones for a block that can be visible, zero otherwise: a lane mask as it is
+    /// (shared: the occupancy kept with the ranges is handed out without a copy).
+    visible: Arc<[u32]>,
 }
 
 impl Occupancy {

@@ -877,3 +877,47 @@ fn kept_occupancies_are_those_of_their_window_and_opacities() {
     seen.dedup();
     assert!(seen.len() >= 3, "{} occupancies", seen.len());
 }
+
+/// Multiplying by [`exact_recip`](super::geometry::exact_recip) of a power of two gives the
+/// bits of dividing by it, for every exponent and for quotients of every size (subnormal,
+/// overflowing, signed zero); no other divisor has one.
+#[test]
+fn exact_reciprocals_divide_bit_for_bit() {
+    use super::geometry::exact_recip;
+    let xs = [
+        0.0,
+        -0.0,
+        1.0,
+        -3.75,
+        0.1,
+        255.5,
+        -1e-310,
+        f64::MIN_POSITIVE * 1.5,
+        5e-324,
+        1.7976931348623157e308,
+        -123_456.789,
+        f64::INFINITY,
+    ];
+    for k in -1022..=1023 {
+        for d in [2f64.powi(k), -(2f64.powi(k))] {
+            let r = exact_recip(d).unwrap_or_else(|| panic!("2^{k} has an exact reciprocal"));
+            for x in xs {
+                assert_eq!((x * r).to_bits(), (x / d).to_bits(), "{x} / {d}");
+            }
+        }
+    }
+    for d in [
+        3.0,
+        0.7,
+        1.0 + f64::EPSILON,
+        2.0 - f64::EPSILON,
+        0.0,
+        -0.0,
+        5e-324,
+        f64::MIN_POSITIVE / 2.0,
+        f64::INFINITY,
+        f64::NAN,
+    ] {
+        assert_eq!(exact_recip(d), None, "{d}");
+    }
+}
