@@ -1,4 +1,4 @@
-"""Bad inputs against the newer surface: stored-type volumes and their windows, sweeps, instant
+"""Bad inputs to stored-type volumes and their windows, sweeps, instant
 radiosity, interleaved-bn patterns, ``bench`` options and the output paths every command writes.
 Each command case must give one line on stderr naming what was wrong, exit 2 (usage) or 1 (bad
 data), no traceback, nothing left behind, an existing output kept; each API case one of
