@@ -205,28 +205,44 @@ impl RadiosityPlan {
         let (lo, hi) = bounds(&triangles);
         let diag = norm(sub(hi, lo)).max(1e-12);
         let bvh = Bvh::new(triangles.clone());
-        let (vpls, subsets): (Vec<Vpl>, Vec<Range<usize>>) = match o.method {
-            RadiosityMethod::All => (
-                generate(light, &bvh, o.vpls, o.seed)?,
-                std::iter::once(0..o.vpls).collect(),
-            ),
-            RadiosityMethod::Accumulation => {
-                let n = o.vpls / classes;
-                (
-                    generate(light, &bvh, n, o.seed)?,
-                    std::iter::once(0..n).collect(),
-                )
-            }
-            RadiosityMethod::Interleaved => {
-                let v = generate(light, &bvh, o.vpls, o.seed)?;
-                let n = v.len();
-                // contiguous blocks of the quasi-random sequence: each well spread by itself
-                let s = (0..classes)
-                    .map(|c| c * n / classes..(c + 1) * n / classes)
-                    .collect();
-                (v, s)
-            }
+        let paths = || -> Result<(Vec<Vpl>, Vec<Range<usize>>)> {
+            Ok(match o.method {
+                RadiosityMethod::All => (
+                    generate(light, &bvh, o.vpls, o.seed)?,
+                    std::iter::once(0..o.vpls).collect(),
+                ),
+                RadiosityMethod::Accumulation => {
+                    let n = o.vpls / classes;
+                    (
+                        generate(light, &bvh, n, o.seed)?,
+                        std::iter::once(0..n).collect(),
+                    )
+                }
+                RadiosityMethod::Interleaved => {
+                    let v = generate(light, &bvh, o.vpls, o.seed)?;
+                    let n = v.len();
+                    // contiguous blocks of the quasi-random sequence: each well spread by itself
+                    let s = (0..classes)
+                        .map(|c| c * n / classes..(c + 1) * n / classes)
+                        .collect();
+                    (v, s)
+                }
+            })
         };
+        // the camera at the pixel centres, scanned while the light paths are traced
+        let camera = || {
+            let primary = Primary::new(scene, o.size);
+            let ids = primary.grid_banded(&Grid {
+                index: 0,
+                offset: [0.5, 0.5],
+                spacing: [1.0, 1.0],
+                size: o.size,
+                extra: Vec::new(),
+            });
+            (primary, ids)
+        };
+        let (paths, (primary, ids)) = rayon::join(paths, camera);
+        let (vpls, subsets) = paths?;
         watch.check()?;
         // pixel class → subset: a seeded permutation, so neighbouring classes get unrelated
         // subsets
@@ -235,15 +251,6 @@ impl RadiosityPlan {
         } else {
             Stream::new(o.seed, 0xc1a55).permutation(classes)
         };
-        // the camera at the pixel centres
-        let primary = Primary::new(scene, o.size);
-        let ids = primary.grid(&Grid {
-            index: 0,
-            offset: [0.5, 0.5],
-            spacing: [1.0, 1.0],
-            size: o.size,
-            extra: Vec::new(),
-        });
         let points = ids
             .par_iter()
             .enumerate()

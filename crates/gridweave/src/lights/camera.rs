@@ -5,6 +5,10 @@ use super::geometry::WorldTriangle;
 use super::scan::{self, NONE};
 use crate::layout::Grid;
 use crate::raster::{clip_plane, cross, dot, snap, sub, Pose, Projector, Scene, Setup};
+use rayon::prelude::*;
+
+/// Rows of one band of [`Primary::grid_banded`].
+const BAND_ROWS: usize = 32;
 
 /// The surface a camera sample sees.
 #[derive(Clone, Copy, Debug)]
@@ -59,11 +63,30 @@ impl Primary {
     /// The world triangle seen at every sample of grid `g` (row-major, [`NONE`] for the
     /// background).
     pub fn grid(&self, g: &Grid) -> Vec<u32> {
-        let xf: Vec<f64> = (0..g.size[0]).map(|a| snap(g.position(a, 0)[0])).collect();
-        let yf: Vec<f64> = (0..g.size[1]).map(|b| snap(g.position(0, b)[1])).collect();
+        let (xf, yf) = lattice(g);
+        self.rows(g, &xf, &yf)
+    }
+
+    /// As [`grid`](Self::grid), the rows scanned in parallel bands (the same ids: every
+    /// sample's owner depends only on its position), for a grid that is a render's only one.
+    pub fn grid_banded(&self, g: &Grid) -> Vec<u32> {
+        let (xf, yf) = lattice(g);
+        let w = xf.len();
+        if yf.len() <= BAND_ROWS || w == 0 {
+            return self.rows(g, &xf, &yf);
+        }
+        let mut ids = vec![NONE; w * yf.len()];
+        ids.par_chunks_mut(w * BAND_ROWS)
+            .zip(yf.par_chunks(BAND_ROWS))
+            .for_each(|(band, ys)| band.copy_from_slice(&self.rows(g, &xf, ys)));
+        ids
+    }
+
+    /// The world triangle seen at the samples of grid `g`'s columns `xf` in rows `yf`.
+    fn rows(&self, g: &Grid, xf: &[f64], yf: &[f64]) -> Vec<u32> {
         let lattice = scan::Lattice {
-            xf: &xf,
-            yf: &yf,
+            xf,
+            yf,
             ox: g.offset[0],
             sx: g.spacing[0],
         };
@@ -158,6 +181,13 @@ impl Primary {
             hit.t,
         ))
     }
+}
+
+/// Fixed-point x of grid `g`'s columns and y of its rows.
+fn lattice(g: &Grid) -> (Vec<f64>, Vec<f64>) {
+    let xf = (0..g.size[0]).map(|a| snap(g.position(a, 0)[0])).collect();
+    let yf = (0..g.size[1]).map(|b| snap(g.position(0, b)[1])).collect();
+    (xf, yf)
 }
 
 fn surface_at(t: &WorldTriangle, tri: u32, eye: [f64; 3], d: [f64; 3], s: f64) -> SurfacePoint {
