@@ -537,3 +537,23 @@ fn a_fitted_map_covers_the_visible_receivers_and_exposes_its_frame() {
     }
     assert!(inside > 10, "{inside} receiver vertices in the window");
 }
+
+/// The camera scanned in parallel bands sees, at every sample, the triangle the serial scan
+/// sees: on the Cornell box at sizes whose last band is short, one band, and a single row.
+#[test]
+fn banded_camera_scan_equals_the_serial_one() {
+    let scene = scenes::cornell();
+    for size in [[97, 131], [64, 32], [40, 33], [17, 1]] {
+        let primary = camera::Primary::new(&scene, size);
+        let g = crate::layout::Grid {
+            index: 0,
+            offset: [0.5, 0.5],
+            spacing: [1.0, 1.0],
+            size,
+            extra: vec![],
+        };
+        let serial = primary.grid(&g);
+        assert!(serial.iter().any(|&t| t != scan::NONE), "{size:?}");
+        assert_eq!(primary.grid_banded(&g), serial, "{size:?}");
+    }
+}
