@@ -176,3 +176,34 @@ def test_gpu_backend_matches_the_cpu(method, tmp_path):
     assert np.load(out).shape == (16, 16, 4)
     with pytest.raises(UsageError):
         gv.render_volume("mlobb", size=(8, 8), backend="gpu", projection="perspective")
+
+
+def test_the_bench_overheads_from_times_whose_answer_is_known():
+    from gridweave.bench.volume import overheads
+
+    # plain slicing costs 2 ms + 0.1 ms a plane; interleaved 0.05 ms (half a plane) more than
+    # plain in the same round, offsets 0 exactly as much as plain; every round has its own load,
+    # which all its cases share, and one round an outlier in one case
+    per_plane, fixed, extra = 1e-4, 2e-3, 5e-5
+    loads = [0.0, 3e-4, 1e-4, 9e-4, 2e-4]
+    samples = {}
+    for p in (30, 60, 120):
+        base = [fixed + per_plane * p + load for load in loads]
+        inter = [t + extra for t in base]
+        inter[3] += 5e-3
+        times = {"plain": base, "interleaved": inter, "interleaved_zero": list(base)}
+        samples[p] = {k: (v, [2 * t for t in v]) for k, v in times.items()}
+    res = overheads(samples)
+    assert res["seconds_per_plane"] == pytest.approx(per_plane)
+    assert res["cpu_seconds_per_plane"] == pytest.approx(2 * per_plane)
+    assert res["fixed_seconds"] == pytest.approx(fixed)
+    for row in res["rows"]:
+        assert row["plain_s"] == pytest.approx(fixed + per_plane * row["planes"])
+        assert row["interleaved_cpu_s"] == pytest.approx(2 * np.median(samples[row["planes"]]["interleaved"][0]))
+        for key in ("overhead_planes", "overhead_planes_cpu"):
+            assert row[key + "_paired"] == pytest.approx(0.5)
+            assert row[key.replace("overhead", "overhead_zero") + "_paired"] == pytest.approx(0.0, abs=1e-9)
+        # so do the best wall times and the medians here, the loads being alike for every case
+        assert row["overhead_planes"] == pytest.approx(0.5)
+        assert row["overhead_planes_cpu"] == pytest.approx(0.5)
+    assert res["mean_overhead_planes_cpu_paired"] == pytest.approx(0.5)

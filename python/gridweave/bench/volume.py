@@ -7,6 +7,11 @@
    wall times and, steadier on a shared machine, from the median process CPU times. Also the same
    for interleaved slicing with every depth offset 0 (the samples of plain slicing through the
    class packets), which tells the cost of the packets from that of the offsets' voxel footprint.
+   The ``*_paired`` overheads take the same difference render by render instead: the median over
+   the rounds of (interleaved - plain) within one round (the cases alternate their order from
+   round to round), divided by the same seconds per plane; a load that drifts between rounds
+   cancels out of each pair, which it does not from the difference of two separate bests or
+   medians.
 2. Against VTK's vtkFixedPointVolumeRayCastMapper (pip ``vtk``, a development dependency) on
    the same volume, image size, transfer function (no shading) and samples per ray (VTK's sample
    distance = our plane spacing), with as many threads as gridweave's (one per core), VTK and
@@ -47,51 +52,68 @@ def _subject(volume: gv.Volume | str | os.PathLike[str] | None) -> tuple[gv.Volu
     return gv.load_volume("phantom:256"), {"view": (0.0, -1.0, 0.5), "up": None}
 
 
-def _cpu_times(cases: dict[str, Any], repeat: int) -> dict[str, tuple[float, float]]:
-    """(best wall time, median process CPU time) of each case, the cases alternating in every
-    round. CPU time (all threads) holds up better than wall time on a machine shared with
-    other work: it leaves out the time the threads wait for a core."""
+def _cpu_times(cases: dict[str, Any], repeat: int) -> dict[str, tuple[list[float], list[float]]]:
+    """The wall and process CPU times of each case in every round, the cases alternating in every
+    round (forwards, then backwards, so that no case always follows the same one). CPU time (all
+    threads) holds up better than wall time on a machine shared with other work: it leaves out
+    the time the threads wait for a core."""
     wall: dict[str, list[float]] = {k: [] for k in cases}
     cpu: dict[str, list[float]] = {k: [] for k in cases}
-    for _ in range(repeat):
-        for k, f in cases.items():
+    keys = list(cases)
+    for r in range(repeat):
+        for k in keys if r % 2 == 0 else keys[::-1]:
             t, c = time.perf_counter(), time.process_time()
-            f()
+            cases[k]()
             cpu[k].append(time.process_time() - c)
             wall[k].append(time.perf_counter() - t)
-    return {k: (min(wall[k]), float(np.median(cpu[k]))) for k in cases}
+    return {k: (wall[k], cpu[k]) for k in cases}
 
 
 def planes_bench(vol: gv.Volume, cam: dict[str, Any], quick: bool) -> dict[str, Any]:
     """Time against P, plain and interleaved, and the overhead in equivalent planes (from the
-    best wall times and from the median CPU times)."""
+    best wall times and from the median CPU times; ``*_paired``: from the median of the
+    per-round differences)."""
     size = (256, 256) if quick else (512, 512)
     ps = (15, 30, 60) if quick else (30, 60, 120, 240)
     repeat = 3 if quick else 15
-    rows = []
     # "interleaved_zero": the same classes and packets with every depth offset 0, so the same
     # samples (and image) as plain slicing: what is left over plain slicing is the cost of the
     # class packets, not of the voxels the offsets add to the footprint
     cases = {"plain": {"method": "slices"}, "interleaved": {"method": "interleaved"},
              "interleaved_zero": {"method": "interleaved", "offsets": "zero"}}
-    for p in ps:
-        b = _cpu_times({k: (lambda p=p, kw=kw: gv.render_volume(vol, planes=p, tile=2, size=size, **kw, **cam))
-                        for k, kw in cases.items()}, repeat)
+    def render(p: int, kw: dict[str, Any]) -> Any:
+        return lambda: gv.render_volume(vol, planes=p, tile=2, size=size, **kw, **cam)
+
+    samples = {p: _cpu_times({k: render(p, kw) for k, kw in cases.items()}, repeat) for p in ps}
+    return {"volume": vol.name, "size": list(size), **overheads(samples)}
+
+
+def overheads(samples: dict[int, dict[str, tuple[list[float], list[float]]]]) -> dict[str, Any]:
+    """The rows of :func:`planes_bench` from the times of every round (P -> case -> (wall times,
+    CPU times), the rounds in order): best wall and median CPU time per case, seconds per plane
+    (the least-squares line through plain slicing's), and the interleaving overheads in
+    equivalent planes, from those times and (``*_paired``) from the median of the per-round
+    differences."""
+    rows: list[dict[str, Any]] = []
+    for p, b in samples.items():
         row: dict[str, Any] = {"planes": p}
-        for k in cases:
-            row[f"{k}_s"], row[f"{k}_cpu_s"] = b[k]
+        for k, (wall, cpu) in b.items():
+            row[f"{k}_s"], row[f"{k}_cpu_s"] = min(wall), float(np.median(cpu))
         rows.append(row)
-    res: dict[str, Any] = {"volume": vol.name, "size": list(size), "rows": rows}
-    for kind, suffix in (("wall", "_s"), ("cpu", "_cpu_s")):
+    res: dict[str, Any] = {"rows": rows}
+    for kind, suffix, at in (("wall", "_s", 0), ("cpu", "_cpu_s", 1)):
         slope, intercept = np.polyfit([r["planes"] for r in rows], [r["plain" + suffix] for r in rows], 1)
         key = "overhead_planes" if kind == "wall" else "overhead_planes_cpu"
         for r in rows:
-            r[key] = float((r["interleaved" + suffix] - r["plain" + suffix]) / slope)
-            r[key.replace("overhead", "overhead_zero")] = float((r["interleaved_zero" + suffix]
-                                                                 - r["plain" + suffix]) / slope)
+            b = samples[r["planes"]]
+            for case, name in (("interleaved", key), ("interleaved_zero", key.replace("overhead", "overhead_zero"))):
+                r[name] = float((r[case + suffix] - r["plain" + suffix]) / slope)
+                # the same difference within each round (a drifting load cancels out of a pair)
+                r[name + "_paired"] = float(np.median(np.subtract(b[case][at], b["plain"][at])) / slope)
         res["seconds_per_plane" if kind == "wall" else "cpu_seconds_per_plane"] = float(slope)
         res["fixed_seconds" if kind == "wall" else "fixed_cpu_seconds"] = float(intercept)
         res["mean_" + key] = float(np.mean([r[key] for r in rows]))
+        res["mean_" + key + "_paired"] = float(np.mean([r[key + "_paired"] for r in rows]))
     return res
 
 
