@@ -256,7 +256,7 @@ impl<'a> Geometry<'a> {
 
     /// Renders every pixel class (each with its own depth offset) straight into its pixels of
     /// the full image, bands of m image rows (one tile row; two where the planes lie far
-    /// apart) in parallel: the same samples as rendering each class into its own
+    /// apart, and two rows without classes) in parallel: the same samples as rendering each class into its own
     /// low-resolution image and interleaving, without the class images. A packet is a compact
     /// block of the band's pixels (16 / m columns by the m rows: all classes of a few tiles,
     /// each lane with its class's offset), not 16 pixels of one class spread over 16 tiles of
@@ -276,11 +276,15 @@ impl<'a> Geometry<'a> {
         let [w, h] = classes.size();
         let grids = classes.layout().grids();
         let offsets = classes.offsets();
-        let cw = (LANES / m).max(1);
         // planes far apart: packets of one class (see above), th tile rows by tw tiles
         let one = m > 1 && self.delta / self.vol.min_spacing() > ONE_CLASS_SPACING;
-        let th = if one { 2 } else { 1 };
+        // tile rows per band: two for packets of one class, and two rows of an image without
+        // classes, whose packets are then 8 × 2 blocks as those of a 2 × 2 tile (16 pixels of
+        // one row took 3 % (P = 30) to 7 % (P = 240) more time on CThead at 512²)
+        let th = if one || m == 1 { 2 } else { 1 };
         let tw = LANES / th;
+        // columns of a mixed packet: a block of cw × m·th pixels
+        let cw = (LANES / (m * th)).max(1);
         let foot = if self.cull {
             self.footprint()
         } else {
@@ -365,8 +369,8 @@ impl<'a> Geometry<'a> {
                 for x0 in (ca..cb).step_by(cw) {
                     for j in 0..rows {
                         for x in x0..(x0 + cw).min(w) {
-                            let k = j * m + x % m;
-                            let q = grids[k].position(x / m, b);
+                            let k = (j % m) * m + x % m;
+                            let q = grids[k].position(x / m, b * th + j / m);
                             if miss(q) {
                                 continue;
                             }
