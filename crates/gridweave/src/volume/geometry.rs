@@ -256,11 +256,12 @@ impl<'a> Geometry<'a> {
 
     /// Renders every pixel class (each with its own depth offset) straight into its pixels of
     /// the full image, bands of m image rows (one tile row; two where the planes lie far
-    /// apart, and two rows without classes) in parallel: the same samples as rendering each class into its own
-    /// low-resolution image and interleaving, without the class images. A packet is a compact
-    /// block of the band's pixels (16 / m columns by the m rows: all classes of a few tiles,
-    /// each lane with its class's offset), not 16 pixels of one class spread over 16 tiles of
-    /// a row, so its rays stay as close together as those of an image without classes. Where
+    /// apart, and two rows without classes) in parallel: the same samples as rendering each
+    /// class into its own low-resolution image and interleaving, without the class images. A
+    /// packet is a compact block of the band's pixels (16 / m columns by the m rows: all
+    /// classes of a few tiles, each lane with its class's offset; 8 × 2 pixels without
+    /// classes), not 16 pixels of one class spread over 16 tiles of a row, so its rays stay
+    /// close together. Where
     /// the planes lie more than [`ONE_CLASS_SPACING`] voxels apart, the classes' depths do not
     /// share rows of voxels, and a packet is instead one class in a block of 8 × 2 tiles, its
     /// lanes all at one depth (the m² classes of the block one after another): the lanes of
@@ -280,7 +281,7 @@ impl<'a> Geometry<'a> {
         let one = m > 1 && self.delta / self.vol.min_spacing() > ONE_CLASS_SPACING;
         // tile rows per band: two for packets of one class, and two rows of an image without
         // classes, whose packets are then 8 × 2 blocks as those of a 2 × 2 tile (16 pixels of
-        // one row took 3 % (P = 30) to 7 % (P = 240) more time on CThead at 512²)
+        // one row took up to 10 % more CPU time on CThead at 512², P = 30 to 240)
         let th = if one || m == 1 { 2 } else { 1 };
         let tw = LANES / th;
         // columns of a mixed packet: a block of cw × m·th pixels
