@@ -207,3 +207,12 @@ def test_the_bench_overheads_from_times_whose_answer_is_known():
         assert row["overhead_planes"] == pytest.approx(0.5)
         assert row["overhead_planes_cpu"] == pytest.approx(0.5)
     assert res["mean_overhead_planes_cpu_paired"] == pytest.approx(0.5)
+
+
+def test_the_volume_bench_says_when_it_falls_back_to_the_phantom(monkeypatch, tmp_path):
+    import gridweave.bench.volume as bench_volume
+
+    monkeypatch.setattr(bench_volume, "DATA", tmp_path)
+    with pytest.warns(UserWarning, match="CThead.nhdr not found"):
+        vol, _ = bench_volume._subject(None)
+    assert vol.name.startswith("phantom")

@@ -30,6 +30,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +50,9 @@ def _subject(volume: gv.Volume | str | os.PathLike[str] | None) -> tuple[gv.Volu
         return vol, {"view": (0.0, -1.0, 0.0), "up": None}
     if ct.exists():
         return gv.load_volume(ct), {"view": (0.0, -1.0, 0.0), "up": (0.0, 0.0, -1.0)}
+    # said out loud: numbers of the phantom are not comparable with those of CThead
+    warnings.warn(f"{ct} not found: benchmarking the built-in phantom (--volume FILE for real data)",
+                  stacklevel=2)
     return gv.load_volume("phantom:256"), {"view": (0.0, -1.0, 0.5), "up": None}
 
 
