@@ -51,7 +51,7 @@ def make(out: Path, quick: bool = False, quiet: bool = True) -> dict[str, Any]:
     cpu = _cpu()
     ras = _headline(raster.raster_bench(quick))
     vol, cam = volume._subject(None)
-    planes = volume.planes_bench(vol, cam, quick)
+    planes = _planes_headline(volume.planes_bench(vol, cam, quick))
     vtk = _vtk_headline(volume.vtk_bench(vol, cam, quick))
     res: dict[str, Any] = {"machine": cpu, "raster": ras, "planes": planes, "vtk": vtk}
     res["claims"] = _claims(res, cpu)
@@ -73,6 +73,17 @@ def _headline(r: dict[str, Any]) -> dict[str, Any]:
 # costs, the write floor, CPU times)
 VTK_COLUMNS = ("samples_per_ray", "vtk_s", "raymarch_s", "slices_s", "interleaved_s",
                "raymarch_over_vtk", "slices_over_vtk", "interleaved_over_vtk", "image_rmse_vs_vtk")
+
+
+# the columns of time against P the page shows (the bench's JSON has more: every overhead both
+# from the best or median times and paired, wall and CPU)
+PLANES_COLUMNS = ("planes", "plain_s", "interleaved_s", "interleaved_zero_s", "overhead_planes",
+                  "overhead_planes_cpu_paired", "overhead_zero_planes_cpu_paired")
+
+
+def _planes_headline(p: dict[str, Any]) -> dict[str, Any]:
+    """Time against P: the timings and overheads per plane count, and the fitted line."""
+    return {**p, "rows": [{k: row[k] for k in PLANES_COLUMNS if k in row} for row in p["rows"]]}
 
 
 def _vtk_headline(v: dict[str, Any]) -> dict[str, Any]:
