@@ -362,17 +362,30 @@ pub fn render_grids_watched(
             .zip(&images)
             .map(|(g, i)| (g, i.as_slice()))
             .collect();
-        // a few grids at a time, in order (the same sums), so a cancellation waits for
-        // little interleaving work
-        for part in pairs.chunks(INTERLEAVE_BETWEEN_CHECKS) {
+        // a few images' worth of samples at a time, in order (the same sums), so a
+        // cancellation waits for little interleaving work; counted in samples, not grids,
+        // because every part is one pass over the whole image: small grids (an interleaved
+        // tile's) go many to a pass instead of a few
+        let budget = INTERLEAVE_BETWEEN_CHECKS * layout.size()[0] * layout.size()[1];
+        let mut rest = pairs.as_slice();
+        while !rest.is_empty() {
+            let mut n = 1;
+            let mut samples = rest[0].0.len();
+            while n < rest.len() && samples + rest[n].0.len() <= budget {
+                samples += rest[n].0.len();
+                n += 1;
+            }
+            let (part, tail) = rest.split_at(n);
             watch.check()?;
             il.add_grids(part)?;
+            rest = tail;
         }
     }
     Ok(il.finish())
 }
 
-/// Grids interleaved between two checks of the watch.
+/// Images' worth of grid samples (four accumulation-buffer grids) interleaved between two
+/// checks of the watch.
 const INTERLEAVE_BETWEEN_CHECKS: usize = 4;
 
 /// Renders any layout sample by sample through a [`SampleRenderer`], box-filtered: the

@@ -13,6 +13,8 @@ pub const NONE: u32 = u32::MAX;
 /// spans: the same samples (a row's inside samples are the span's), without the crossing
 /// walks, which cost more than the tests on a few columns.
 const NARROW: usize = 64;
+/// Columns a narrow box is filled by at a time (eight f64 lanes).
+const LANES: usize = 8;
 
 /// A regular lattice of sample positions: fixed-point x of each column and y of each row
 /// (ascending), and the pixel position of column `a` as `ox + a · sx` (the scan converter's
@@ -140,11 +142,20 @@ fn fill_depth(r: &Rows, bin: &[Binned], narrow: usize, out: &mut [f32]) {
 
 /// The depth fill of triangle `s`'s box `e` sample by sample: plane (a, b, c) where all three
 /// edge functions are positive (the test [`row_span`] moves its span ends to, exact in fixed
-/// point, so the same samples).
+/// point, so the same samples). The columns are widened to whole chunks of [`LANES`] within
+/// the lattice: a sample outside the box is outside the triangle (the exact test says so), so
+/// the extra columns write nothing and no row ends in a scalar remainder loop.
 #[inline(always)]
 fn fill_box(r: &Rows, s: &Setup, e: &Binned, (a, b, c): (f64, f64, f64), out: &mut [f32]) {
     let w = r.xf.len();
-    let xs = &r.xf[e.a0..e.a1];
+    let len = (e.a1 - e.a0).div_ceil(LANES) * LANES;
+    let (c0, c1) = if len <= w {
+        let c1 = (e.a0 + len).min(w);
+        (c1 - len, c1)
+    } else {
+        (e.a0, e.a1)
+    };
+    let xs = &r.xf[c0..c1];
     for row in e.b0..e.b1 {
         let y = r.yf[row];
         let ey = [
@@ -154,12 +165,22 @@ fn fill_box(r: &Rows, s: &Setup, e: &Binned, (a, b, c): (f64, f64, f64), out: &m
         ];
         let zr = b * y + c;
         let o = row * w;
-        for (d, &x) in out[o + e.a0..o + e.a1].iter_mut().zip(xs) {
+        let sample = |d: &mut f32, x: f64| {
             let inside = (s.a[0] * x + ey[0] > 0.0)
                 & (s.a[1] * x + ey[1] > 0.0)
                 & (s.a[2] * x + ey[2] > 0.0);
             let z = (a * x + zr) as f32;
             *d = if inside & (z < *d) { z } else { *d };
+        };
+        let (dc, dr) = out[o + c0..o + c1].as_chunks_mut::<LANES>();
+        let (xc, xr) = xs.as_chunks::<LANES>();
+        for (d, x) in dc.iter_mut().zip(xc) {
+            for k in 0..LANES {
+                sample(&mut d[k], x[k]);
+            }
+        }
+        for (d, &x) in dr.iter_mut().zip(xr) {
+            sample(d, x);
         }
     }
 }
