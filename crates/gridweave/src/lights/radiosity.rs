@@ -132,32 +132,31 @@ pub fn radiosity_watched(scene: &Scene, o: &RadiosityOptions, watch: &Watch) -> 
     let plan = RadiosityPlan::watched(scene, o, watch)?;
     let [w, h] = o.size;
     let (tris, res, near, floor2) = (&plan.triangles, plan.shadow_res, plan.near, plan.floor2);
-    // each subset's shaded pixels, gathered into one contiguous list (the pixel classes it
-    // shades, de-interleaved), so that a VPL's lookups run over neighbouring points
+    // each subset's shaded pixels and their surface points, gathered into one contiguous
+    // list (the pixel classes it shades, de-interleaved) in one pass over the points in
+    // image order, so that a VPL's lookups run over neighbouring points
     let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); plan.subsets.len()];
+    let mut points: Vec<Vec<([f64; 3], [f64; 3])>> = vec![Vec::new(); plan.subsets.len()];
     let m = plan.tile;
     for (j, row) in plan.points.chunks(w).enumerate() {
         // the subsets of this row's m column classes, then the row m pixels at a time
         let of: Vec<usize> = (0..m).map(|c| plan.subset_of(c, j)).collect();
         for (b, block) in row.chunks(m).enumerate() {
             for (c, p) in block.iter().enumerate() {
-                if p.is_some() {
+                if let Some(sp) = p {
                     pixels[of[c]].push((j * w + b * m + c) as u32);
+                    points[of[c]].push((sp.p, sp.n));
                 }
             }
         }
     }
     watch.check()?;
     let mut e = vec![[0.0f32; 3]; w * h];
-    // one subset's points and sums at a time, in buffers kept from subset to subset
-    let mut pts: Vec<([f64; 3], [f64; 3])> = Vec::new();
+    // one subset's sums at a time, in a buffer kept from subset to subset
     let mut sum: Vec<[f64; 3]> = Vec::new();
-    for (s, idx) in pixels.iter().enumerate() {
+    for (s, (idx, pts)) in pixels.iter().zip(&points).enumerate() {
         let range = plan.subsets[s].clone();
         let scale = plan.scale(s);
-        idx.par_iter()
-            .map(|&k| plan.points[k as usize].map_or(([0.0; 3], [0.0; 3]), |sp| (sp.p, sp.n)))
-            .collect_into_vec(&mut pts);
         sum.clear();
         sum.resize(pts.len(), [0.0; 3]);
         for chunk in plan.vpls[range].chunks(CHUNK) {
