@@ -83,17 +83,17 @@ impl DiscontinuityFilter {
                         continue;
                     }
                     let (x0, x1) = start(i, w);
+                    let reach = tol * d0;
                     let mut acc = [0.0f32; 3];
                     let mut cnt = 0u32;
                     for y in y0..y1 {
-                        for x in x0..x1 {
-                            let k = y * w + x;
-                            let q = key[k];
+                        let (o0, o1) = (y * w + x0, y * w + x1);
+                        for (q, v) in key[o0..o1].iter().zip(&e[o0..o1]) {
                             let cos = q[1] * k0[1] + q[2] * k0[2] + q[3] * k0[3];
                             // NaN (no surface) fails both tests
-                            if (q[0] - d0).abs() <= tol * d0 && cos >= cmin {
+                            if ((q[0] - d0).abs() <= reach) & (cos >= cmin) {
                                 for c in 0..3 {
-                                    acc[c] += e[k][c];
+                                    acc[c] += v[c];
                                 }
                                 cnt += 1;
                             }
