@@ -21,6 +21,9 @@ const POINTS_PER_TASK: usize = 1024;
 /// Largest interleaving tile side.
 pub const MAX_TILE: usize = 64;
 
+/// A shaded surface point and its unit normal.
+type PointNormal = ([f64; 3], [f64; 3]);
+
 /// Which VPLs shade which pixel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RadiosityMethod {
@@ -133,23 +136,33 @@ pub fn radiosity_watched(scene: &Scene, o: &RadiosityOptions, watch: &Watch) -> 
     let [w, h] = o.size;
     let (tris, res, near, floor2) = (&plan.triangles, plan.shadow_res, plan.near, plan.floor2);
     // each subset's shaded pixels and their surface points, gathered into one contiguous
-    // list (the pixel classes it shades, de-interleaved) in one pass over the points in
-    // image order, so that a VPL's lookups run over neighbouring points
-    let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); plan.subsets.len()];
-    let mut points: Vec<Vec<([f64; 3], [f64; 3])>> = vec![Vec::new(); plan.subsets.len()];
+    // list (the pixel classes it shades, de-interleaved, in image order), so that a VPL's
+    // lookups run over neighbouring points; the subsets in parallel
     let m = plan.tile;
-    for (j, row) in plan.points.chunks(w).enumerate() {
-        // the subsets of this row's m column classes, then the row m pixels at a time
-        let of: Vec<usize> = (0..m).map(|c| plan.subset_of(c, j)).collect();
-        for (b, block) in row.chunks(m).enumerate() {
-            for (c, p) in block.iter().enumerate() {
-                if let Some(sp) = p {
-                    pixels[of[c]].push((j * w + b * m + c) as u32);
-                    points[of[c]].push((sp.p, sp.n));
+    let (pixels, points): (Vec<Vec<u32>>, Vec<Vec<PointNormal>>) = (0..plan.subsets.len())
+        .into_par_iter()
+        .map(|s| {
+            let mut idx = Vec::new();
+            let mut pts = Vec::new();
+            for (j, row) in plan.points.chunks(w).enumerate() {
+                // this row's column classes that subset s shades, then the row m pixels at
+                // a time
+                let of: Vec<usize> = (0..m).filter(|&c| plan.subset_of(c, j) == s).collect();
+                if of.is_empty() {
+                    continue;
+                }
+                for (b, block) in row.chunks(m).enumerate() {
+                    for &c in &of {
+                        if let Some(Some(sp)) = block.get(c) {
+                            idx.push((j * w + b * m + c) as u32);
+                            pts.push((sp.p, sp.n));
+                        }
+                    }
                 }
             }
-        }
-    }
+            (idx, pts)
+        })
+        .unzip();
     watch.check()?;
     let mut e = vec![[0.0f32; 3]; w * h];
     // one subset's sums at a time, in a buffer kept from subset to subset
