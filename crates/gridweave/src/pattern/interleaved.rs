@@ -68,7 +68,7 @@ const MOVES_PER_PIXEL: usize = 2048;
 /// a few on one core): it sets the number of moves. Small sets (the pool of per-pixel patterns of
 /// independent sampling, accumulation) get a short search.
 const WORK_BUDGET: (f64, f64) = (4e6, 2.4e8);
-/// Moves between two checks of the watch.
+/// Moves between two checks of the watch at 4 samples a pixel (proportionally fewer at more).
 const MOVES_PER_CHECK: usize = 1024;
 /// Share of the moves that move one point of a pixel within its cell of the spp × spp grid of
 /// strata (the others: half fresh keys, half swaps). Fresh keys alone only pick among
@@ -570,9 +570,11 @@ impl Search {
         let mut cand_full: Vec<f64> = Vec::new();
         let mut cand_b: Vec<Sample> = Vec::new();
         let mut draws = vec![1u64; classes];
-        watch.add_work(self.moves.div_ceil(MOVES_PER_CHECK) as u64);
+        // a move's cost grows with the samples of a pixel: fewer moves between checks then
+        let per_check = (MOVES_PER_CHECK * 4 / self.spp.max(1)).clamp(1, MOVES_PER_CHECK);
+        watch.add_work(self.moves.div_ceil(per_check) as u64);
         for step in 0..self.moves {
-            if step % MOVES_PER_CHECK == MOVES_PER_CHECK - 1 {
+            if step % per_check == per_check - 1 {
                 watch.advance(1)?;
             }
             let a = rng.below(classes);
