@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from cli_run import run_strict
 
 import gridweave
 from gridweave import lights, patterns, sweep
@@ -136,12 +137,7 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypat
         if not (tmp_path / out).exists():
             (tmp_path / out).write_bytes(b"keep me")
     before = _listing(tmp_path)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        try:
-            rc = main(argv)
-        except SystemExit as e:  # argparse's own usage errors
-            rc = int(e.code or 0)
+    rc = run_strict(argv)
     err = capsys.readouterr().err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert rc == code, err

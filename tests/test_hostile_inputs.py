@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from cli_run import run_strict
 
 import gridweave
 from gridweave import analysis, patterns
@@ -205,12 +206,7 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypat
     argv = [a.format(next(iter(files), "")) for a in argv]
     tracemalloc.start()
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            try:
-                rc = main(argv)
-            except SystemExit as e:  # argparse's own usage errors
-                rc = int(e.code or 0)
+        rc = run_strict(argv)
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()

@@ -107,6 +107,17 @@ pub struct Grid {
 }
 
 impl Grid {
+    /// The one grid of an image of `size` pixels sampled at their centres.
+    pub fn pixel_centres(size: [usize; 2]) -> Self {
+        Grid {
+            index: 0,
+            offset: [0.5, 0.5],
+            spacing: [1.0, 1.0],
+            size,
+            extra: Vec::new(),
+        }
+    }
+
     /// Position in pixels of grid sample (a, b).
     #[inline]
     pub fn position(&self, a: usize, b: usize) -> [f64; 2] {

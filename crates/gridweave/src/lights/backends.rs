@@ -232,13 +232,7 @@ impl RadiosityPlan {
         // the camera at the pixel centres, scanned while the light paths are traced
         let camera = || {
             let primary = Primary::new(scene, o.size);
-            let ids = primary.grid_banded(&Grid {
-                index: 0,
-                offset: [0.5, 0.5],
-                spacing: [1.0, 1.0],
-                size: o.size,
-                extra: Vec::new(),
-            });
+            let ids = primary.grid_banded(&Grid::pixel_centres(o.size));
             (primary, ids)
         };
         let (paths, (primary, ids)) = rayon::join(paths, camera);

@@ -342,13 +342,7 @@ fn discontinuity_filter_never_leaks_across_a_corner() {
     let size = [48, 40];
     let tris = world_triangles(&scene);
     let primary = camera::Primary::new(&scene, size);
-    let g = crate::layout::Grid {
-        index: 0,
-        offset: [0.5, 0.5],
-        spacing: [1.0, 1.0],
-        size,
-        extra: vec![],
-    };
+    let g = crate::layout::Grid::pixel_centres(size);
     let ids = primary.grid(&g);
     let mut o = RadiosityOptions {
         vpls: 64,
@@ -545,13 +539,7 @@ fn banded_camera_scan_equals_the_serial_one() {
     let scene = scenes::cornell();
     for size in [[97, 131], [64, 32], [40, 33], [17, 1]] {
         let primary = camera::Primary::new(&scene, size);
-        let g = crate::layout::Grid {
-            index: 0,
-            offset: [0.5, 0.5],
-            spacing: [1.0, 1.0],
-            size,
-            extra: vec![],
-        };
+        let g = crate::layout::Grid::pixel_centres(size);
         let serial = primary.grid(&g);
         assert!(serial.iter().any(|&t| t != scan::NONE), "{size:?}");
         assert_eq!(primary.grid_banded(&g), serial, "{size:?}");
