@@ -130,6 +130,34 @@ def test_bad_configurations_are_usage_errors(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+_WORKER_LOGS = r"""
+import logging
+from dask.distributed import Client, LocalCluster
+from distributed.comm.core import CommClosedError
+
+def log(exc):
+    try:
+        raise exc
+    except Exception:
+        logging.getLogger("distributed.worker").exception("Failed during heartbeat.")
+
+if __name__ == "__main__":
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                      preload=["gridweave.sweep"]) as cluster, Client(cluster) as client:
+        client.run(log, CommClosedError("in <TCP (closed)>: Stream is closed"))
+        client.run(log, ValueError("a failed cell"))
+"""
+
+
+def test_a_sweep_workers_lost_scheduler_is_not_logged_and_other_errors_are(tmp_path):
+    # the race of every close: a heartbeat in flight when the command's scheduler goes away
+    script = tmp_path / "worker_logs.py"
+    script.write_text(_WORKER_LOGS)
+    p = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert "a failed cell" in p.stderr and "Stream is closed" not in p.stderr
+
+
 #: Closing a LocalCluster of 2 worker processes: 1.2-2.3 s measured on the shared 2-core
 #: machine at load 10; the bound leaves room for a busier one.
 CLOSE_SECONDS = 10.0

@@ -412,23 +412,40 @@ def _silenced(name: str) -> Iterator[None]:
         log.setLevel(level)
 
 
+class _SchedulerGone(logging.Filter):
+    """Drops the connection errors a worker of the sweep's own ``LocalCluster`` logs when the
+    scheduler closes under a heartbeat in flight (a race of every close after a Ctrl-C or a failed
+    cell): that scheduler goes away only when the command closes it, and the command reports why."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not (record.exc_info and isinstance(record.exc_info[1], OSError))
+
+
 def dask_setup(worker: Any) -> None:
     """Dask's hook in every worker process of the sweep's ``LocalCluster`` (its ``preload``):
     ignore SIGINT there. A Ctrl-C on the terminal reaches the whole process group; the command
     alone handles it (keeps the finished cells, closes the cluster, exits 130), instead of every
     worker printing its own traceback. Dask's warnings in the workers (the tasks a closing
-    cluster cancels) are muted too: a failed cell comes back to the command as its exception.
+    cluster cancels) are muted too, and so are the connection errors of its closing scheduler
+    (``_SchedulerGone``): a failed cell comes back to the command as its exception.
 
     Examples
     --------
     >>> import logging, signal
-    >>> before = signal.getsignal(signal.SIGINT), logging.getLogger("distributed").level
+    >>> log = logging.getLogger("distributed")
+    >>> before = signal.getsignal(signal.SIGINT), log.level
     >>> dask_setup(None)
     >>> signal.getsignal(signal.SIGINT) is signal.SIG_IGN
     True
-    >>> _ = signal.signal(signal.SIGINT, before[0]); logging.getLogger("distributed").setLevel(before[1])
+    >>> _ = signal.signal(signal.SIGINT, before[0]); log.setLevel(before[1])
+    >>> for h in log.handlers + logging.getLogger("tornado").handlers:
+    ...     h.filters = [f for f in h.filters if not isinstance(f, _SchedulerGone)]
     """
     logging.getLogger("distributed").setLevel(logging.ERROR)
+    for name in ("distributed", "tornado"):  # the loggers that Dask gives handlers of their own
+        for handler in logging.getLogger(name).handlers:
+            if not any(isinstance(f, _SchedulerGone) for f in handler.filters):
+                handler.addFilter(_SchedulerGone())
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 
