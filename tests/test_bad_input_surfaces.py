@@ -73,6 +73,8 @@ CASES: list[tuple[str, dict[str, Any], list[str], int, str]] = [
     # bench options
     ("bench --volume elsewhere", {}, ["bench", "patterns", "--volume", "v.nrrd", "--quick"], 2,
      "for the volume benchmark"),
+    ("bench --up elsewhere", {}, ["bench", "raster", "--up", "superior", "--quick"], 2, "for the volume benchmark"),
+    ("bench volume, bad view", {}, ["bench", "volume", "--view", "sideways", "--quick"], 2, "unknown direction"),
     ("bench all, volume missing", {}, ["bench", "all", "--volume", "none.nrrd", "--quick"], 1, "no such volume"),
     # sweeps: every value checked before anything renders or any folder is made
     ("sweep tiles words", {"c.toml": _toml(*STAR, 'tiles = [2, "x"]')}, SWEEP, 2, "grid 1: tiles"),

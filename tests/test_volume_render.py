@@ -216,3 +216,24 @@ def test_the_volume_bench_says_when_it_falls_back_to_the_phantom(monkeypatch, tm
     with pytest.warns(UserWarning, match="CThead.nhdr not found"):
         vol, _ = bench_volume._subject(None)
     assert vol.name.startswith("phantom")
+
+
+def test_the_volume_bench_frames_a_given_file_as_it_frames_its_default(tmp_path):
+    import nrrd
+
+    import gridweave.bench.volume as bench_volume
+    from gridweave.io.orientation import UNORIENTED
+
+    # a file that does not say how it lies, named like one of the known heads: framed as that head
+    rng = np.random.default_rng(0)
+    arr = rng.integers(0, 255, (6, 5, 4), dtype=np.uint8)
+    path = tmp_path / "CThead.nrrd"
+    nrrd.write(str(path), arr)
+    vol, cam = bench_volume._subject(str(path))
+    assert (cam["view"], cam["up"]) == UNORIENTED["CThead"]
+    assert not vol.meta.get("oriented")
+    # any other file is seen from -y with its own up; the options replace either
+    _, other = bench_volume._subject(gv.Volume.from_array(arr))
+    assert other == {"view": (0.0, -1.0, 0.0), "up": None}
+    _, given = bench_volume._subject(str(path), {"view": (1.0, 0.0, 0.0), "up": None})
+    assert given == {"view": (1.0, 0.0, 0.0), "up": UNORIENTED["CThead"][1]}

@@ -40,20 +40,29 @@ from gridweave import _native
 from gridweave import volume as gv
 from gridweave.bench import DATA, best_times
 from gridweave.bench.raster import write_bandwidth
+from gridweave.io.orientation import unoriented_framing
 
 
-def _subject(volume: gv.Volume | str | os.PathLike[str] | None) -> tuple[gv.Volume, dict[str, Any]]:
-    """The given volume (seen from -y), else CThead from the shared data, else the phantom."""
+def _subject(volume: gv.Volume | str | os.PathLike[str] | None,
+             camera: dict[str, Any] | None = None) -> tuple[gv.Volume, dict[str, Any]]:
+    """The given volume, else CThead from the shared data, else the phantom; seen from -y (or as
+    :data:`~gridweave.io.orientation.UNORIENTED` frames it), unless ``camera``'s ``view`` and
+    ``up`` say otherwise."""
     ct = DATA / "CThead.nhdr"
     if volume is not None:
         vol = volume if isinstance(volume, gv.Volume) else gv.load_volume(volume)
-        return vol, {"view": (0.0, -1.0, 0.0), "up": None}
-    if ct.exists():
-        return gv.load_volume(ct), {"view": (0.0, -1.0, 0.0), "up": (0.0, 0.0, -1.0)}
-    # said out loud: numbers of the phantom are not comparable with those of CThead
-    warnings.warn(f"{ct} not found: benchmarking the built-in phantom (--volume FILE for real data)",
-                  stacklevel=2)
-    return gv.load_volume("phantom:256"), {"view": (0.0, -1.0, 0.5), "up": None}
+    elif ct.exists():
+        vol = gv.load_volume(ct)
+    else:
+        # said out loud: numbers of the phantom are not comparable with those of CThead
+        warnings.warn(f"{ct} not found: benchmarking the built-in phantom (--volume FILE for real data)",
+                      stacklevel=2)
+        vol = gv.load_volume("phantom:256")
+    framing = None if vol.meta.get("oriented") else unoriented_framing(vol.name)
+    view, up = framing or ((0.0, -1.0, 0.0), None)
+    cam: dict[str, Any] = {"view": view, "up": up}
+    cam.update({k: v for k, v in (camera or {}).items() if v is not None})
+    return vol, cam
 
 
 def _cpu_times(cases: dict[str, Any], repeat: int) -> dict[str, tuple[list[float], list[float]]]:
@@ -285,11 +294,14 @@ def memory_bench(quick: bool) -> dict[str, Any]:
     return {"rows": rows}
 
 
-def volume_bench(quick: bool = False, volume: gv.Volume | str | os.PathLike[str] | None = None) -> dict[str, Any]:
-    """Every volume benchmark on ``volume`` (default: see the module docstring); ``rows`` flattens
-    them for the text report."""
-    vol, cam = _subject(volume)
-    res = {"planes": planes_bench(vol, cam, quick), "vtk": vtk_bench(vol, cam, quick), "memory": memory_bench(quick)}
+def volume_bench(quick: bool = False, volume: gv.Volume | str | os.PathLike[str] | None = None,
+                 view: tuple[float, float, float] | None = None,
+                 up: tuple[float, float, float] | None = None) -> dict[str, Any]:
+    """Every volume benchmark on ``volume`` (default: see the module docstring), seen from ``view``
+    with ``up`` up when given; ``rows`` flattens them for the text report."""
+    vol, cam = _subject(volume, {"view": view, "up": up})
+    res: dict[str, Any] = {"camera": cam, "planes": planes_bench(vol, cam, quick), "vtk": vtk_bench(vol, cam, quick),
+                           "memory": memory_bench(quick)}
     rows: list[dict[str, Any]] = []
     for part in ("planes", "vtk", "memory"):
         for r in res[part]["rows"]:

@@ -23,6 +23,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--volume", default=None,
                    help="volume benchmark: the volume file (default CThead.nhdr in the shared data beside "
                         "the checkout, else the built-in phantom)")
+    p.add_argument("--view", default=None,
+                   help="volume benchmark: direction to the eye, X,Y,Z or anatomical words (default 0,-1,0)")
+    p.add_argument("--up", default=None,
+                   help="volume benchmark: image up, X,Y,Z or words (default superior; CThead's own 0,0,-1)")
     p.set_defaults(func=run)
 
 
@@ -30,16 +34,22 @@ def run(args: argparse.Namespace) -> int:
     from gridweave.cli.progress import track
 
     names = list(bench.BENCHES) if args.what == "all" else [args.what]
-    volume: Any = None
+    volume_options: dict[str, Any] = {}
+    for flag in ("volume", "view", "up"):
+        if getattr(args, flag) is not None and "volume" not in names:
+            raise UsageError(f"--{flag} is for the volume benchmark (gridweave bench volume), not {args.what}")
     if args.volume is not None:
-        if "volume" not in names:
-            raise UsageError(f"--volume is for the volume benchmark (gridweave bench volume), not {args.what}")
         from gridweave.volume import load_volume
 
-        volume = load_volume(args.volume)  # a bad file fails here, before any benchmark runs
+        volume_options["volume"] = load_volume(args.volume)  # a bad file fails here, before any benchmark runs
+    for flag in ("view", "up"):
+        if getattr(args, flag) is not None:
+            from gridweave.io.orientation import direction
+
+            volume_options[flag] = direction(getattr(args, flag))
     out: dict[str, Any] = {"machine": bench.machine()}
     for name in track(names, "benchmarks", quiet=args.json or args.quiet):
-        options = {"volume": volume} if name == "volume" and volume is not None else {}
+        options = volume_options if name == "volume" else {}
         out[name] = bench.run(name, quick=args.quick, **options)
     if args.json:
         print(json.dumps(out, indent=2, default=lambda o: float(o) if isinstance(o, np.floating) else str(o)))

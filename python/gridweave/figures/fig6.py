@@ -20,7 +20,7 @@ from gridweave.cli.progress import track
 from gridweave.figures.fig5 import planes_claim
 from gridweave.io.atomic import atomic_path
 from gridweave.io.images import linear_to_srgb
-from gridweave.io.orientation import direction
+from gridweave.io.orientation import direction, unoriented_framing
 from gridweave.metrics import compare
 
 KEYS = ("rmse", "psnr", "flip", "visible_rmse", "neighbor_corr")
@@ -29,12 +29,7 @@ SHIPPED = Path(__file__).resolve().parents[1] / "data" / "volumes"
 # Files that say how they lie (NIfTI, NRRD with space directions) are loaded into the
 # canonical RAS frame: one anatomical view for all of them.
 VIEW, UP = "right", "superior"
-# Files that do not say it, in their own axes: (view, up). In these CT heads z runs from the crown down.
-UNORIENTED: dict[str, tuple[tuple[float, float, float], tuple[float, float, float] | None]] = {
-    "CThead": ((0.0, -1.0, 0.0), (0.0, 0.0, -1.0)),
-    "headsq": ((0.0, -1.0, 0.0), (0.0, 0.0, -1.0)),
-    "phantom": ((0.0, -1.0, 0.5), None),
-}
+
 
 
 def default_inputs() -> list[str]:
@@ -64,7 +59,7 @@ def make(out: Path, quick: bool = False, quiet: bool = True, inputs: list[str] |
         vol = gv.load_volume(name)
         stem = Path(name).name.split(".")[0].split(":")[0]
         view, up = (direction(VIEW), direction(UP)) if vol.meta.get("oriented") else \
-            UNORIENTED.get(stem, ((0.0, -1.0, 0.0), None))
+            unoriented_framing(name) or ((0.0, -1.0, 0.0), None)
         common: dict[str, Any] = dict(size=(n, n), view=view, up=up)
         ref = gv.render_volume(vol, planes=ref_p, method="slices", **common)
         entry: dict[str, Any] = {"source": name if not Path(name).exists() else Path(name).name,

@@ -30,7 +30,28 @@ DIRECTIONS: dict[str, tuple[float, float, float]] = {
 _ALIASES = {"front": "anterior", "back": "posterior", "up": "superior", "down": "inferior",
             "top": "superior", "bottom": "inferior", "r": "right", "l": "left", "a": "anterior",
             "p": "posterior", "s": "superior", "i": "inferior"}
+#: The volumes whose files do not say how they lie, framed in their own axes: (view, up).
+#: In these CT heads z runs from the crown down.
+UNORIENTED: dict[str, tuple[tuple[float, float, float], tuple[float, float, float] | None]] = {
+    "CThead": ((0.0, -1.0, 0.0), (0.0, 0.0, -1.0)),
+    "headsq": ((0.0, -1.0, 0.0), (0.0, 0.0, -1.0)),
+    "phantom": ((0.0, -1.0, 0.5), None),
+}
 _LETTERS = ("LR", "PA", "IS")  # (negative, positive) letter of each RAS+ axis
+
+
+def unoriented_framing(name: str) -> tuple[tuple[float, float, float], tuple[float, float, float] | None] | None:
+    """The (view, up) of a known volume of :data:`UNORIENTED` from its file name or source
+    (``".../CThead.nhdr"``, ``"phantom:256"``); None for any other.
+
+    Examples
+    --------
+    >>> unoriented_framing("/data/CThead.nhdr"), unoriented_framing("phantom:64")
+    (((0.0, -1.0, 0.0), (0.0, 0.0, -1.0)), ((0.0, -1.0, 0.5), None))
+    >>> unoriented_framing("brain.nii.gz") is None
+    True
+    """
+    return UNORIENTED.get(name.replace("\\", "/").rsplit("/", 1)[-1].split(".")[0].split(":")[0])
 
 
 def direction(text: str | tuple[float, float, float] | list[float]) -> tuple[float, float, float]:
