@@ -31,7 +31,6 @@ SHIPPED = Path(__file__).resolve().parents[1] / "data" / "volumes"
 VIEW, UP = "right", "superior"
 
 
-
 def default_inputs() -> list[str]:
     """The volumes figure 6 renders without inputs: the shipped heads, CThead when present, else
     the synthetic phantom (a source tree without its data folder).
