@@ -42,11 +42,10 @@ def run(args: argparse.Namespace) -> int:
         from gridweave.volume import load_volume
 
         volume_options["volume"] = load_volume(args.volume)  # a bad file fails here, before any benchmark runs
-    for flag in ("view", "up"):
-        if getattr(args, flag) is not None:
-            from gridweave.io.orientation import direction
+    from gridweave.io.orientation import direction
 
-            volume_options[flag] = direction(getattr(args, flag))
+    volume_options.update({flag: direction(getattr(args, flag)) for flag in ("view", "up")
+                           if getattr(args, flag) is not None})
     out: dict[str, Any] = {"machine": bench.machine()}
     for name in track(names, "benchmarks", quiet=args.json or args.quiet):
         options = volume_options if name == "volume" else {}

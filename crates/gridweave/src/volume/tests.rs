@@ -449,6 +449,19 @@ fn empty_space_skipping_is_exact() {
 /// Renders of every mode of both renderers (interleaved 3 × 3 tile, image rows that are no
 /// multiple of the packet width, a volume with empty blocks to skip and one without), with
 /// the renderers built by `slicer` and `marcher`.
+/// Every image of `got` bit-identical to the one of the same mode in `want`.
+fn assert_same_images(got: &[(String, Vec<f32>)], want: &[(String, Vec<f32>)], what: &str) {
+    assert_eq!(got.len(), want.len(), "{what}: number of images");
+    for ((name, got), (_, want)) in got.iter().zip(want) {
+        let same = got.len() == want.len()
+            && got
+                .iter()
+                .zip(want)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(same, "{what}: {name}");
+    }
+}
+
 fn mode_images(
     path: crate::wide::SimdPath,
     slicer: impl Fn(&Slicer<'_>, &ClassLayout, bool, bool) -> Vec<f32>,
@@ -520,13 +533,7 @@ fn every_simd_path_renders_what_the_portable_path_renders() {
     let want = render(crate::wide::SimdPath::Portable);
     assert!(want.iter().all(|(_, img)| img.iter().any(|&v| v > 0.0)));
     for path in crate::wide::SimdPath::available() {
-        for ((name, got), (_, want)) in render(path).iter().zip(&want) {
-            let same = got
-                .iter()
-                .zip(want)
-                .all(|(a, b)| a.to_bits() == b.to_bits());
-            assert!(same, "{path}: {name}");
-        }
+        assert_same_images(&render(path), &want, &path.to_string());
     }
 }
 
@@ -573,13 +580,7 @@ fn a_packet_lane_equals_its_ray_rendered_alone() {
         |s, c, _, _| s.render_classes(c).unwrap(),
         |m, c, _| m.render_classes(c).unwrap(),
     );
-    for ((name, got), (_, want)) in packets.iter().zip(&alone) {
-        let same = got
-            .iter()
-            .zip(want)
-            .all(|(a, b)| a.to_bits() == b.to_bits());
-        assert!(same, "{name}");
-    }
+    assert_same_images(&packets, &alone, "packets against rays alone");
 }
 
 #[test]
@@ -622,13 +623,7 @@ fn prefetching_never_changes_an_image() {
     let want = render(None);
     assert!(want.iter().all(|(_, img)| img.iter().any(|&v| v > 0.0)));
     for off in [0, 1, -7_777, 1 << 40, isize::MAX, isize::MIN] {
-        for ((name, got), (_, want)) in render(Some(off)).iter().zip(&want) {
-            let same = got
-                .iter()
-                .zip(want)
-                .all(|(a, b)| a.to_bits() == b.to_bits());
-            assert!(same, "{name}, prefetch offset {off}");
-        }
+        assert_same_images(&render(Some(off)), &want, &format!("prefetch offset {off}"));
     }
 }
 
